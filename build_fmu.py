@@ -5,7 +5,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from harness.fmu_build import build_all  # noqa: E402
+from harness.build import build_all  # noqa: E402
 
 if __name__ == "__main__":
     for path in build_all():

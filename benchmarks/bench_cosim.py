@@ -164,7 +164,7 @@ def run(args: argparse.Namespace) -> dict:
         what = ", ".join(unknown) or "(none given)"
         raise ValueError(f"--cases: unknown case(s) {what}; choose from {', '.join(CASES)}")
     from benchmarks.floor import build_floor
-    from harness.fmu_build import ensure_built
+    from harness.build import ensure_built
 
     result: dict = {
         "settings": {

@@ -1,7 +1,7 @@
 """Build the FMI floor: two trivial pythonfmu FMUs with the real FMUs' interfaces (floor_fmus/).
 
 They are built at benchmark time, into a directory the caller chooses, with the same pythonfmu builder and
-the same modelDescription fixes (harness.fmu_build.rewrite_model_description) as the real FMUs, so the master
+the same modelDescription fixes (harness.build.rewrite_model_description) as the real FMUs, so the master
 sees the same variables, types, causalities and units.
 
 The build runs in a fresh interpreter: once a process has instantiated a pythonfmu FMU, `pythonfmu` may
@@ -11,7 +11,6 @@ binaries.
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 import tempfile
@@ -19,13 +18,6 @@ from pathlib import Path
 
 FLOOR_SRC = Path(__file__).resolve().parent / "floor_fmus"
 FLOOR_FMUS = {"plant": "FloorPlant", "controller": "FloorController"}
-
-
-def _units(script: Path, class_name: str) -> dict[str, str]:
-    spec = importlib.util.spec_from_file_location(f"_floor_{class_name}", script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return getattr(module, class_name).UNITS
 
 
 def build_floor(dest: Path) -> dict[str, Path]:
@@ -43,16 +35,24 @@ def build_floor(dest: Path) -> dict[str, Path]:
 def _build_here(dest: Path) -> dict[str, Path]:
     from pythonfmu import FmuBuilder
 
-    from harness.fmu_build import rewrite_model_description
+    from harness.build import FMU_SRC, GLUE, adapter_units, rewrite_model_description, stage
 
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     paths = {}
     for role, class_name in FLOOR_FMUS.items():
         script = FLOOR_SRC / f"{class_name}.py"
-        units = _units(script, class_name)
+        package = {"plant": "crazyflie_plant", "controller": "crazyflie_twin"}[role]
+        modules = {f"floor_{role}_fmi_glue": GLUE, f"floor_{role}_io": FMU_SRC / package / "io.py"}
         with tempfile.TemporaryDirectory(prefix="cfsim_floor_") as tmp:
-            built = Path(FmuBuilder.build_FMU(script, dest=tmp))
+            staged = Path(tmp) / "stage"
+            project_files = stage(script, staged, modules)
+            units = adapter_units(staged / script.name, class_name)
+            built = Path(
+                FmuBuilder.build_FMU(
+                    staged / script.name, dest=Path(tmp) / "fmu", project_files=project_files
+                )
+            )
             rewrite_model_description(built, units, class_name)
             target = dest / f"{class_name}.fmu"
             target.write_bytes(built.read_bytes())

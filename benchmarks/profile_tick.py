@@ -106,7 +106,7 @@ def direct_breakdown(duration_s: float) -> dict[str, float]:
 
 def fmi_breakdown(duration_s: float, direct: dict[str, float]) -> dict[str, float]:
     from benchmarks.floor import build_floor
-    from harness.fmu_build import ensure_built
+    from harness.build import ensure_built
 
     built = ensure_built()
     real = {"plant": built["CrazyfliePlant"], "controller": built["CrazyflieController"]}
@@ -126,7 +126,7 @@ def fmi_breakdown(duration_s: float, direct: dict[str, float]) -> dict[str, floa
 def pyinstrument_fmi(duration_s: float) -> None:
     from pyinstrument import Profiler
 
-    from harness.fmu_build import ensure_built
+    from harness.build import ensure_built
 
     built = ensure_built()
     real = {"plant": built["CrazyfliePlant"], "controller": built["CrazyflieController"]}

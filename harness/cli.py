@@ -1,7 +1,7 @@
 """`cfsim`: build the FMUs, fly a flight, run the validation, check compliance, benchmark.
 
 Each sub-command is a thin shell over one function (STYLE.md, the fmpy example):
-build -> harness.fmu_build.build_all, run -> harness.run.run_flight, validate ->
+build -> harness.build.build_all, run -> harness.run.run_flight, validate ->
 harness.validation.run_validation, check -> harness.compliance.main, bench -> benchmarks/bench_cosim.py main.
 Bad input ends with `cfsim: error: ...` and exit status 2, never a traceback.
 """
@@ -30,7 +30,7 @@ def _key_values(items: list[str] | None, what: str) -> dict[str, str]:
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from harness.fmu_build import build_all
+    from harness.build import build_all
 
     for path in build_all(dest=args.dest):
         print(path)

@@ -74,7 +74,7 @@ def _resolve(args: argparse.Namespace) -> tuple[Path, Path]:
     if args.plant and args.controller:
         plant, controller = args.plant.resolve(), args.controller.resolve()
     else:
-        from harness.fmu_build import ensure_built
+        from harness.build import ensure_built
 
         built = ensure_built(args.dist)
         plant = (args.plant or built["CrazyfliePlant"]).resolve()

@@ -78,7 +78,7 @@ def build_py_fixture(script: str, dest: Path | str) -> Path:
 
     from pythonfmu import FmuBuilder
 
-    from harness.fmu_build import rewrite_model_description
+    from harness.build import rewrite_model_description
 
     src = PY_FIXTURES_DIR / script
     name = src.stem

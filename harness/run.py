@@ -45,7 +45,7 @@ def run_flight(
     plant = plant or ssp_plant
     controller = controller or ssp_ctrl
     if plant is None or controller is None:
-        from harness.fmu_build import ensure_built
+        from harness.build import ensure_built
 
         built = ensure_built()
         plant = plant or built["CrazyfliePlant"]

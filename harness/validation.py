@@ -184,7 +184,7 @@ def fly_configuration(
     from harness.master import Master
 
     if fmus is None:
-        from harness.fmu_build import ensure_built
+        from harness.build import ensure_built
 
         fmus = ensure_built()
     master = Master(
@@ -265,7 +265,7 @@ def run_validation(
     out_dir.mkdir(parents=True, exist_ok=True)
     fmus = None
     if path == "fmu":
-        from harness.fmu_build import ensure_built
+        from harness.build import ensure_built
 
         fmus = ensure_built()
     wall0 = time.perf_counter()

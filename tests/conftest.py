@@ -12,7 +12,7 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="session")
 def built_fmus() -> dict[str, Path]:
     """Paths of dist/CrazyfliePlant.fmu and dist/CrazyflieController.fmu, rebuilt when stale."""
-    from harness.fmu_build import ensure_built
+    from harness.build import ensure_built
 
     return ensure_built()
 

@@ -2,7 +2,7 @@
 
 They have the interface of the project's FMUs but simpler models, so the master can be tested without the
 real plant and twin. Built into a temporary directory with the project's own build fix-ups (units,
-dependencies) applied through harness.fmu_build.fix_model_description.
+dependencies) applied through harness.build.fix_model_description.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def rewrite_model_description(fmu: Path, edit) -> None:
 
 def build_pythonfmu(script: Path, dest: Path, units: dict[str, str]) -> Path:
     """Build a pythonfmu script into dest with units and output dependencies written."""
-    from harness.fmu_build import fix_model_description
+    from harness.build import fix_model_description
 
     with tempfile.TemporaryDirectory(prefix="cfsim_test_") as tmp:
         built = Path(FmuBuilder.build_FMU(script, dest=tmp))

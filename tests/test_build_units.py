@@ -4,7 +4,7 @@ from xml.etree import ElementTree as ET
 
 import pytest
 
-from harness.fmu_build import BuildError, fix_model_description
+from harness.build import BuildError, fix_model_description
 
 _XML = b"""<?xml version='1.0' encoding='UTF-8'?>
 <fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
@@ -46,7 +46,7 @@ def test_build_after_an_fmu_ran_in_process_still_ships_the_wrapper_binaries(plan
 
     from fmpy import simulate_fmu
 
-    from harness.fmu_build import FMUS, build_fmu
+    from harness.build import FMUS, build_fmu
 
     simulate_fmu(str(plant_fmu), stop_time=0.002, output_interval=0.001)
     built = build_fmu(FMUS[0], tmp_path)
@@ -58,7 +58,7 @@ def test_each_fmu_ships_its_package_readme_as_documentation(built_fmus):
     import html
     import zipfile
 
-    from harness.fmu_build import FMUS
+    from harness.build import FMUS
 
     for source in FMUS:
         page = zipfile.ZipFile(built_fmus[source.name]).read("documentation/index.html").decode()

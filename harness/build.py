@@ -10,6 +10,7 @@ from __future__ import annotations
 import html
 import importlib.util
 import io
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -21,6 +22,7 @@ from xml.etree import ElementTree as ET
 REPO = Path(__file__).resolve().parents[1]
 FMU_SRC = REPO / "fmu_src"
 DIST = REPO / "dist"
+GLUE = FMU_SRC / "fmi_glue.py"
 
 
 @dataclass(frozen=True)
@@ -32,6 +34,11 @@ class FmuSource:
     package: str
 
     @property
+    def glue(self) -> str:
+        """The module name fmi_glue.py has inside this FMU (the adapter imports it by this name)."""
+        return f"{self.package}_fmi_glue"
+
+    @property
     def script_path(self) -> Path:
         return FMU_SRC / self.script
 
@@ -40,7 +47,7 @@ class FmuSource:
         return FMU_SRC / self.package
 
     def sources(self) -> list[Path]:
-        files = [self.script_path, Path(__file__).resolve()]
+        files = [self.script_path, Path(__file__).resolve(), GLUE]
         files += [p for p in self.package_path.rglob("*") if p.is_file() and "__pycache__" not in p.parts]
         return files
 
@@ -79,20 +86,38 @@ class BuildError(RuntimeError):
     """The adapter's variable table cannot be turned into a valid FMU."""
 
 
-def _adapter_units(source: FmuSource) -> dict[str, str]:
-    spec = importlib.util.spec_from_file_location(f"_adapter_{source.name}", source.script_path)
+def stage(script: Path, folder: Path, modules: dict[str, Path], packages: list[Path] = ()) -> list[Path]:
+    """Copy an adapter, the modules it imports under FMU-specific names (name -> source file; fmi_glue.py
+    among them) and its packages into folder, the layout the FMU ships in resources/. Returns the project
+    files for pythonfmu; the staged script is folder/script.name.
+
+    Each FMU gets its own name for the modules it shares with others: two FMUs in one Python process share
+    sys.modules, and a module shipped by both under one name would be loaded once, from whichever FMU came
+    first (PythonFMU #228)."""
+    folder.mkdir(parents=True)
+    shutil.copy2(script, folder / script.name)
+    for name, source in modules.items():
+        shutil.copy2(source, folder / f"{name}.py")
+    for package in packages:
+        shutil.copytree(package, folder / package.name, ignore=shutil.ignore_patterns("__pycache__"))
+    return [*(folder / f"{name}.py" for name in modules), *(folder / p.name for p in packages)]
+
+
+def adapter_units(script: Path, class_name: str) -> dict[str, str]:
+    """The UNITS table of a staged adapter's class (its folder is put on sys.path while it loads)."""
+    spec = importlib.util.spec_from_file_location(f"_adapter_{class_name}", script)
     module = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(FMU_SRC))
+    sys.path.insert(0, str(script.parent))
     try:
         spec.loader.exec_module(module)
     finally:
-        sys.path.remove(str(FMU_SRC))
-    cls = getattr(module, source.name, None)
+        sys.path.remove(str(script.parent))
+    cls = getattr(module, class_name, None)
     if cls is None:
-        raise BuildError(f"{source.script}: no class named {source.name}")
+        raise BuildError(f"{script.name}: no class named {class_name}")
     units = getattr(cls, "UNITS", None)
     if not isinstance(units, dict):
-        raise BuildError(f"{source.script}: class {source.name} has no UNITS dict")
+        raise BuildError(f"{script.name}: class {class_name} has no UNITS dict")
     return units
 
 
@@ -156,7 +181,7 @@ def _pythonfmu_has_binaries() -> bool:
 
 def _build_in_subprocess(source: FmuSource, dest: Path) -> Path:
     code = (
-        "import sys; from pathlib import Path; from harness.fmu_build import FMUS, build_fmu; "
+        "import sys; from pathlib import Path; from harness.build import FMUS, build_fmu; "
         f"build_fmu(next(s for s in FMUS if s.name == {source.name!r}), Path({str(dest)!r}))"
     )
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
@@ -193,14 +218,16 @@ def build_fmu(source: FmuSource, dest: Path = DIST) -> Path:
     from pythonfmu import FmuBuilder
 
     dest.mkdir(parents=True, exist_ok=True)
-    units = _adapter_units(source)
     with tempfile.TemporaryDirectory(prefix="cfsim_build_") as tmp:
+        staged = Path(tmp) / "stage"
+        project_files = stage(source.script_path, staged, {source.glue: GLUE}, [source.package_path])
+        units = adapter_units(staged / source.script, source.name)
         docs = Path(tmp) / "documentation"
         _write_documentation(source, docs)
         built = FmuBuilder.build_FMU(
-            source.script_path,
+            staged / source.script,
             dest=Path(tmp) / "fmu",
-            project_files=[source.package_path],
+            project_files=project_files,
             documentation_folder=docs,
             canGetAndSetFMUstate=True,
             canSerializeFMUstate=True,

@@ -1,0 +1,367 @@
+"""The FMI plumbing of the project's pythonfmu adapters, written once.
+
+An adapter (CrazyfliePlant.py, CrazyflieController.py, the benchmark floor FMUs) subclasses ``Slave`` and
+supplies tables and a few hooks: ``configure`` (exitInitializationMode), ``step`` (doStep), ``save`` and
+``restore`` (the model part of the FMU state). This module holds what every adapter needs the same way:
+
+- the failure latch: an error is logged and every later doStep refused (what fmi2Error means to a master);
+- the fixed-parameter latch after initialisation;
+- the start-value rule (a value equal to the declared start selects nothing);
+- the doStep guards (before initialisation, h < 0, non-finite t or h, latched failure, exceptions);
+- the FMU state: a versioned JSON format with exact float bits, never pickle (see ``encode_state``);
+- registering variables from a model package's io.py ``SIGNALS`` table.
+
+The build ships this file inside each FMU under a module name of that FMU's own (harness/build.py): two
+FMUs in one Python process share ``sys.modules``, so a module both shipped under one name would be loaded
+once, from whichever FMU came first (PythonFMU #228, FMI_NOTES.md).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Callable, Iterable
+from operator import attrgetter
+from typing import Any
+
+import numpy as np
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+STATE_VERSION = 1
+
+
+def same_as_start(value: Any, start: Any) -> bool:
+    """True if value is the declared start, also after its 16-digit round trip through the XML."""
+    if isinstance(start, float) and not isinstance(value, (bool, str)):
+        return float(value) == start or f"{float(value):.16g}" == f"{start:.16g}"
+    return value == start
+
+
+def units_of(signals: Iterable[tuple], *more: dict[str, str]) -> dict[str, str]:
+    """name -> unit of every Real signal of an io.py table, plus the given parameter units."""
+    units = {row[0]: row[3] for row in signals if row[2] == "Real"}
+    for extra in more:
+        units.update(extra)
+    return units
+
+
+class Slave(Fmi2Slave):
+    """Base of the project's adapters. Subclasses set ``DESCRIPTION`` and implement the hooks."""
+
+    DESCRIPTION = ""
+    MODEL_PACKAGE = ""  # whose classes a restored FMU state may contain (state format below)
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.author = "crazyflie-fmi-twin contributors"
+        self.license = "GPL-3.0-or-later"
+        self.description = self.DESCRIPTION
+        self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.001)
+        self._explicit: dict[str, Any] = {}
+        self._failed = False
+        self._failure = ""
+        self._initialised = False
+
+    # ------------------------------------------------------------------ variables
+    def add(self, name: str, causality: str, kind: str, description: str = "", **options: Any) -> None:
+        """Register one variable; options are pythonfmu's (getter, setter, variability, initial)."""
+        for key, enum in (("variability", Fmi2Variability), ("initial", Fmi2Initial)):
+            if isinstance(options.get(key), str):
+                options[key] = enum[options[key]]
+        self.register_variable(
+            KINDS[kind](name, causality=Fmi2Causality[causality], description=description or None, **options)
+        )
+
+    def add_signals(
+        self,
+        signals: Iterable[tuple],
+        get: Callable[[str], Callable[[], Any]] | None,
+        put: Callable[[str], Callable[[Any], None]] | None,
+        variability: dict[str, str],
+    ) -> None:
+        """Register the rows of an io.py SIGNALS table; variability maps "causality type" to FMI's.
+
+        get(name) and put(name) give each variable's getter and setter (None: pythonfmu's attribute of
+        that name). Outputs are exact at the start (initial="exact")."""
+        for name, causality, kind, _unit, doc in signals:
+            options: dict[str, Any] = {}
+            if get is not None:
+                options["getter"] = get(name)
+            chosen = variability.get(f"{causality} {kind}")
+            if chosen:
+                options["variability"] = chosen
+            if causality == "output":
+                options["initial"] = "exact"
+            elif put is not None:
+                options["setter"] = put(name)
+            self.add(name, causality, kind, doc, **options)
+
+    # ------------------------------------------------------------------ failures and parameters
+    def _fail(self, message: str) -> None:
+        self._failed = True
+        self._failure = message
+        self.log(f"{type(self).__name__}: {message}", Fmi2Status.error)
+
+    def refused_after_init(self, name: str) -> bool:
+        """True (and the instance latched failed) when a fixed parameter is set after initialisation."""
+        # FMI 2.0 forbids setting a fixed parameter after initialisation. A pythonfmu setter cannot return
+        # fmi2Error: raising gives fmi2Fatal but corrupts a Python host's interpreter (measured: segfaults
+        # at the next garbage collection). So the value is ignored, the error logged, and the instance
+        # refuses every further doStep, which is what fmi2Error means for the master.
+        if not self._initialised:
+            return False
+        self._fail(f"'{name}' is a fixed parameter and cannot be set after initialisation")
+        return True
+
+    def remember(self, name: str, value: Any, start: Any) -> None:
+        """Keep an explicit value for configure(), or drop it when it equals the declared start."""
+        # Some importers write every parameter's declared start value back at initialisation; taken as
+        # overrides, those would silently undo the chosen preset or release. So before initialisation a
+        # value equal to the declared start selects nothing: the preset or release decides.
+        if not self._initialised and same_as_start(value, start):
+            self._explicit.pop(name, None)
+        else:
+            self._explicit[name] = value
+
+    def configure(self) -> None:
+        """Build the model from the parameters; raise ValueError or TypeError naming a bad one."""
+
+    def exit_initialization_mode(self) -> None:
+        try:
+            self.configure()
+            self._failed = False
+        except (ValueError, TypeError) as err:
+            # pythonfmu cannot fail exitInitializationMode without raising (see refused_after_init): the
+            # error is logged here and every doStep is refused.
+            self._fail(f"invalid parameters: {err}")
+        self._initialised = True
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, t: float, h: float) -> None:
+        """Advance the model over [t, t + h); raise to refuse the step."""
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        name = type(self).__name__
+        if not self._initialised:
+            self.log(f"{name}: doStep before exitInitializationMode", Fmi2Status.error)
+            return False
+        if step_size < 0.0:
+            self.log(f"{name}: negative step size h={step_size!r}", Fmi2Status.error)
+            return False
+        if self._failed:
+            self.log(f"{name}: refusing to step: {self._failure}", Fmi2Status.error)
+            return False
+        try:
+            if not (math.isfinite(current_time) and math.isfinite(step_size)):
+                raise ValueError(f"non-finite communication point t={current_time!r}, h={step_size!r}")
+            self.step(current_time, step_size)
+        except Exception as err:  # noqa: BLE001 - an escaping exception would kill the instance (fmi2Fatal)
+            self.log(f"{name}: step at t={current_time!r} refused: {err}", Fmi2Status.error)
+            return False
+        return True
+
+    # ------------------------------------------------------------------ FMU state
+    def save(self) -> dict[str, Any]:
+        """The model part of the FMU state: a snapshot that later steps do not change."""
+        return {}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Set the model back to what save() returned."""
+
+    def _get_fmu_state(self) -> dict[str, Any]:
+        return {
+            "explicit": dict(self._explicit),
+            "failed": self._failed,
+            "failure": self._failure,
+            "initialised": self._initialised,
+            "model": self.save(),
+        }
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        # A blob that _fmu_state_from_bytes refused arrives here as {"refused": reason}: the instance keeps
+        # its state, logs the reason and refuses every further doStep (see _fmu_state_from_bytes).
+        if "refused" in state:
+            self._fail(f"FMU state not restored: {state['refused']}")
+            return
+        try:
+            self.restore(state["model"])
+        except Exception as err:  # noqa: BLE001 - a raise here would be fmi2Fatal (see refused_after_init)
+            self._fail(f"FMU state not restored: {err}")
+            return
+        self._explicit = dict(state["explicit"])
+        self._failed = state["failed"]
+        self._failure = state["failure"]
+        self._initialised = state["initialised"]
+
+    @classmethod
+    def _fmu_state_to_bytes(cls, state: dict[str, Any]) -> bytes:
+        return encode_state(state, cls.__name__)
+
+    @classmethod
+    def _fmu_state_from_bytes(cls, state: bytes) -> dict[str, Any]:
+        # pythonfmu 0.7.0 turns an exception raised here into fmi2Fatal, from a callback where a raise
+        # has corrupted the host interpreter before (refused_after_init). So a blob that is not this FMU's
+        # state is never raised on: it becomes a refusal marker that fmi2SetFMUstate logs as an error and
+        # that makes the instance refuse every further doStep.
+        try:
+            return decode_state(state, cls.__name__, _model_classes(cls))
+        except Exception as err:  # noqa: BLE001 - see above: refuse, never raise
+            return {"refused": str(err) or type(err).__name__}
+
+
+class AttributeAccess:
+    """Lean accessors for FMUs whose variables are plain attributes (the benchmark floor FMUs).
+
+    pythonfmu's own get_*/set_* look every variable up and call a lambda per value. These resolve a
+    value-reference list once into attribute names (checking the types as pythonfmu does) and then move
+    all values in one C-level call, which is the least Python an FMU's plumbing can run."""
+
+    vars: dict
+    _plans: dict
+
+    def _names(self, vrs: list[int], kind: type) -> tuple[str, ...]:
+        key = (kind, tuple(vrs))
+        names = self._plans.get(key)
+        if names is None:
+            for vr in vrs:
+                if not isinstance(self.vars[vr], kind):
+                    raise TypeError(f"Variable with valueReference={vr} is not of type {kind.__name__}!")
+            names = self._plans[key] = tuple(self.vars[vr].local_name for vr in vrs)
+        return names
+
+    def _get(self, vrs: list[int], kind: type) -> list:
+        names = self._names(vrs, kind)
+        if len(names) == 1:
+            return [getattr(self, names[0])]
+        return list(attrgetter(*names)(self))
+
+    def _set(self, vrs: list[int], values: list, kind: type) -> None:
+        self.__dict__.update(zip(self._names(vrs, kind), values, strict=True))
+
+    def get_real(self, vrs: list[int]) -> list:
+        return self._get(vrs, Real)
+
+    def get_integer(self, vrs: list[int]) -> list:
+        return self._get(vrs, Integer)
+
+    def get_boolean(self, vrs: list[int]) -> list:
+        return self._get(vrs, Boolean)
+
+    def set_real(self, vrs: list[int], values: list) -> None:
+        self._set(vrs, values, Real)
+
+    def set_integer(self, vrs: list[int], values: list) -> None:
+        self._set(vrs, values, Integer)
+
+    def set_boolean(self, vrs: list[int], values: list) -> None:
+        self._set(vrs, values, Boolean)
+
+
+# ---------------------------------------------------------------------- state format
+# A serialised FMU state is UTF-8 JSON: {"format": "crazyflie-fmi-twin state", "fmu": <class name>,
+# "version": 1, "state": <value>}. Values: null, booleans, integers and strings as themselves; lists as
+# lists; a Python float as {"f": float.hex()}, a numpy float32 as {"f32": its 32 bits as an integer}, a
+# numpy float64 as {"f64": hex}, a tuple as {"t": [...]}, a dict as {"d": [[key, value], ...]}, and an
+# instance of one of the FMU's own model classes as {"o": "module:Class", "a": {attribute: value}}.
+# Nothing else can be written or read: restoring creates only these values and instances of classes the
+# FMU's model package already defines (no import, no call), so a crafted blob cannot run code. Floats
+# restore bit for bit.
+STATE_FORMAT = "crazyflie-fmi-twin state"
+
+
+def _model_classes(slave: type) -> dict[str, type]:
+    """The classes defined by the model package the adapter's module imported (its allow-list)."""
+    package = getattr(slave, "MODEL_PACKAGE", "")
+    found: dict[str, type] = {}
+    if not package:
+        return found
+    for module_name, module in list(sys.modules.items()):
+        if module is None or not (module_name == package or module_name.startswith(package + ".")):
+            continue
+        for value in vars(module).values():
+            if isinstance(value, type) and value.__module__ == module_name:
+                found[f"{module_name}:{value.__qualname__}"] = value
+    return found
+
+
+def _attributes(obj: object) -> dict[str, Any]:
+    slots = [name for cls in type(obj).__mro__ for name in cls.__dict__.get("__slots__", ())]
+    names = slots if slots else list(vars(obj))
+    return {name: getattr(obj, name) for name in names if hasattr(obj, name)}
+
+
+def _to_json(value: Any) -> Any:
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    if isinstance(value, np.float32):
+        return {"f32": int(np.array(value, dtype=np.float32).view(np.uint32))}
+    if isinstance(value, np.float64):  # kept apart from float: numpy promotes the two differently
+        return {"f64": float(value).hex()}
+    if isinstance(value, float):
+        return {"f": float(value).hex()}
+    if isinstance(value, list):
+        return [_to_json(v) for v in value]
+    if isinstance(value, tuple):
+        return {"t": [_to_json(v) for v in value]}
+    if isinstance(value, dict):
+        return {"d": [[_to_json(k), _to_json(v)] for k, v in value.items()]}
+    cls = type(value)
+    if isinstance(value, (type, np.generic)) or callable(value):
+        raise TypeError(f"cannot save a {cls.__name__} in an FMU state")
+    attributes = {name: _to_json(v) for name, v in _attributes(value).items()}
+    return {"o": f"{cls.__module__}:{cls.__qualname__}", "a": attributes}
+
+
+def _from_json(value: Any, classes: dict[str, type]) -> Any:
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    if isinstance(value, list):
+        return [_from_json(v, classes) for v in value]
+    if not isinstance(value, dict) or len(value) not in (1, 2):
+        raise ValueError(f"unexpected {type(value).__name__} in the state")
+    if "f" in value and isinstance(value["f"], str):
+        return float.fromhex(value["f"])
+    if "f64" in value and isinstance(value["f64"], str):
+        return np.float64(float.fromhex(value["f64"]))
+    if "f32" in value and isinstance(value["f32"], int) and 0 <= value["f32"] < 2**32:
+        return np.array(value["f32"], dtype=np.uint32).view(np.float32)[()]
+    if "t" in value and isinstance(value["t"], list):
+        return tuple(_from_json(v, classes) for v in value["t"])
+    if "d" in value and isinstance(value["d"], list):
+        return {_from_json(k, classes): _from_json(v, classes) for k, v in value["d"]}
+    if "o" in value and isinstance(value.get("a"), dict):
+        cls = classes.get(value["o"])
+        if cls is None:
+            raise ValueError(f"class {value['o']!r} is not one of this FMU's model classes")
+        obj = cls.__new__(cls)
+        for name, item in value["a"].items():
+            if not (isinstance(name, str) and name.isidentifier() and not name.startswith("__")):
+                raise ValueError(f"bad attribute name {name!r}")
+            object.__setattr__(obj, name, _from_json(item, classes))
+        return obj
+    raise ValueError(f"unknown value encoding {sorted(value)!r}")
+
+
+def encode_state(state: Any, fmu: str) -> bytes:
+    """The bytes of an FMU state (format above)."""
+    document = {"format": STATE_FORMAT, "fmu": fmu, "version": STATE_VERSION, "state": _to_json(state)}
+    return json.dumps(document, separators=(",", ":")).encode("utf-8")
+
+
+def decode_state(blob: bytes, fmu: str, classes: dict[str, type]) -> Any:
+    """The state encode_state wrote for this FMU; ValueError naming the problem for anything else."""
+    try:
+        document = json.loads(bytes(blob).decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as err:
+        raise ValueError(f"not a {STATE_FORMAT} (not UTF-8 JSON: {err})") from None
+    if not isinstance(document, dict) or document.get("format") != STATE_FORMAT:
+        raise ValueError(f"not a {STATE_FORMAT}")
+    if document.get("fmu") != fmu:
+        raise ValueError(f"the state is of FMU {document.get('fmu')!r}, not {fmu}")
+    if document.get("version") != STATE_VERSION:
+        raise ValueError(f"state format version {document.get('version')!r} unknown (this FMU reads 1)")
+    return _from_json(document.get("state"), classes)
