@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "INTERFACE.md"
+DOC = Path(__file__).resolve().parents[2] / "docs" / "INTERFACE.md"
 
 
 @pytest.mark.parametrize("fmu_name", ["CrazyfliePlant", "CrazyflieController"])
