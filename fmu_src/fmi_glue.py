@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 import sys
 from collections.abc import Callable, Iterable
 from operator import attrgetter
@@ -264,12 +265,12 @@ class AttributeAccess:
 # ---------------------------------------------------------------------- state format
 # A serialised FMU state is UTF-8 JSON: {"format": "crazyflie-fmi-twin state", "fmu": <class name>,
 # "version": 1, "state": <value>}. Values: null, booleans, integers and strings as themselves; lists as
-# lists; a Python float as {"f": float.hex()}, a numpy float32 as {"f32": its 32 bits as an integer}, a
-# numpy float64 as {"f64": hex}, a tuple as {"t": [...]}, a dict as {"d": [[key, value], ...]}, and an
-# instance of one of the FMU's own model classes as {"o": "module:Class", "a": {attribute: value}}.
-# Nothing else can be written or read: restoring creates only these values and instances of classes the
-# FMU's model package already defines (no import, no call), so a crafted blob cannot run code. Floats
-# restore bit for bit.
+# lists; a Python float as {"f": float.hex()} (a NaN as "nan:" and its 8 bytes in hex, which keeps its
+# payload), a numpy float32 as {"f32": its 32 bits as an integer}, a numpy float64 as {"f64": hex}, a tuple
+# as {"t": [...]}, a dict as {"d": [[key, value], ...]}, and an instance of one of the FMU's own model
+# classes as {"o": "module:Class", "a": {attribute: value}}. Nothing else can be written or read: restoring
+# creates only these values and instances of classes the FMU's model package already defines (no import,
+# no call), so a crafted blob cannot run code. Floats restore bit for bit.
 STATE_FORMAT = "crazyflie-fmi-twin state"
 
 
@@ -294,15 +295,26 @@ def _attributes(obj: object) -> dict[str, Any]:
     return {name: getattr(obj, name) for name in names if hasattr(obj, name)}
 
 
+def _hex(x: float) -> str:
+    """float.hex, but a NaN keeps its payload bits (float.hex writes every NaN as "nan")."""
+    return x.hex() if x == x else "nan:" + struct.pack(">d", x).hex()
+
+
+def _unhex(text: str) -> float:
+    if text.startswith("nan:"):
+        return struct.unpack(">d", bytes.fromhex(text[4:]))[0]
+    return float.fromhex(text)
+
+
 def _to_json(value: Any) -> Any:
     if value is None or isinstance(value, (bool, int, str)):
         return value
     if isinstance(value, np.float32):
         return {"f32": int(np.array(value, dtype=np.float32).view(np.uint32))}
     if isinstance(value, np.float64):  # kept apart from float: numpy promotes the two differently
-        return {"f64": float(value).hex()}
+        return {"f64": _hex(float(value))}
     if isinstance(value, float):
-        return {"f": float(value).hex()}
+        return {"f": _hex(value)}
     if isinstance(value, list):
         return [_to_json(v) for v in value]
     if isinstance(value, tuple):
@@ -324,9 +336,9 @@ def _from_json(value: Any, classes: dict[str, type]) -> Any:
     if not isinstance(value, dict) or len(value) not in (1, 2):
         raise ValueError(f"unexpected {type(value).__name__} in the state")
     if "f" in value and isinstance(value["f"], str):
-        return float.fromhex(value["f"])
+        return _unhex(value["f"])
     if "f64" in value and isinstance(value["f64"], str):
-        return np.float64(float.fromhex(value["f64"]))
+        return np.float64(_unhex(value["f64"]))
     if "f32" in value and isinstance(value["f32"], int) and 0 <= value["f32"] < 2**32:
         return np.array(value["f32"], dtype=np.uint32).view(np.float32)[()]
     if "t" in value and isinstance(value["t"], list):
