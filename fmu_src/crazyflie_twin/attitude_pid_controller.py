@@ -120,29 +120,28 @@ class AttitudePidController:
     ):
         """Attitude angles (deg) and desired angles -> desired rates (deg/s), written into rate_out."""
         self.pid_roll.desired = desired.roll
-        rate_out.roll = pid_update(self.pid_roll, roll_actual, not self.d_on_measurement)
+        rate_out.roll = pid_update(self.pid_roll, roll_actual)
         self.pid_pitch.desired = desired.pitch
-        rate_out.pitch = pid_update(self.pid_pitch, pitch_actual, not self.d_on_measurement)
+        rate_out.pitch = pid_update(self.pid_pitch, pitch_actual)
         if self.d_on_measurement:
             self.pid_yaw.desired = desired.yaw
-            rate_out.yaw = pid_update(self.pid_yaw, yaw_actual, True)
+            rate_out.yaw = pid_update(self.pid_yaw, yaw_actual, is_yaw_angle=True)
         else:
             # 2023.11: the wrapped error is set from outside (pidSetError); desired stays 0.
             pid = self.pid_yaw
             pid.error = _wrap(desired.yaw - yaw_actual, pid.k180, pid.k360)
-            rate_out.yaw = pid_update(pid, yaw_actual, False)
+            rate_out.yaw = pid_update(pid, yaw_actual, update_error=False)
 
     def attitude_controller_correct_rate_pid(
         self, roll_rate_actual, pitch_rate_actual, yaw_rate_actual, desired
     ):
-        update_error = not self.d_on_measurement
         cast = saturate_int16_floor if self.cast_floor else saturate_signed_int16
         self.pid_roll_rate.desired = desired.roll
-        self.roll_output = cast(pid_update(self.pid_roll_rate, roll_rate_actual, update_error))
+        self.roll_output = cast(pid_update(self.pid_roll_rate, roll_rate_actual))
         self.pid_pitch_rate.desired = desired.pitch
-        self.pitch_output = cast(pid_update(self.pid_pitch_rate, pitch_rate_actual, update_error))
+        self.pitch_output = cast(pid_update(self.pid_pitch_rate, pitch_rate_actual))
         self.pid_yaw_rate.desired = desired.yaw
-        yaw = pid_update(self.pid_yaw_rate, yaw_rate_actual, update_error)
+        yaw = pid_update(self.pid_yaw_rate, yaw_rate_actual)
         # The seed negates the double before its int16 conversion, the firmware negates the int16 afterwards
         # (controller_pid); storing -cast(-yaw) lets that one negation serve both.
         self.yaw_output = -cast(-yaw) if self.cast_floor else cast(yaw)

@@ -51,7 +51,7 @@ class ControllerPid:
         "resets",
         "mode_change_reset",
         "phase_offset",
-        "d_on_measurement",
+        "velocity_mode_resets_attitude_pid",
         "zero",
         "dt_attitude",
         "k180",
@@ -67,7 +67,7 @@ class ControllerPid:
         self.resets = profile.resets
         self.mode_change_reset = profile.mode_change_reset
         self.phase_offset = profile.phase_offset
-        self.d_on_measurement = profile.d_on_measurement
+        self.velocity_mode_resets_attitude_pid = profile.velocity_mode_resets_attitude_pid
         self.attitude_desired = Attitude(self.zero)
         self.rate_desired = Attitude(self.zero)
         self.actuator_thrust = self.zero
@@ -133,13 +133,13 @@ class ControllerPid:
 
             if mode[3] == MODE_VELOCITY:
                 rd.roll = setpoint.attitude_rate.roll
-                if not self.d_on_measurement:
+                if self.velocity_mode_resets_attitude_pid:
                     ctl.pid_roll.integ = ctl.pid_roll.error = ctl.pid_roll.prev = ctl.pid_roll.deriv = (
                         self.zero
                     )
             if mode[4] == MODE_VELOCITY:
                 rd.pitch = setpoint.attitude_rate.pitch
-                if not self.d_on_measurement:
+                if self.velocity_mode_resets_attitude_pid:
                     ctl.pid_pitch.integ = ctl.pid_pitch.error = ctl.pid_pitch.prev = ctl.pid_pitch.deriv = (
                         self.zero
                     )

@@ -2,15 +2,17 @@
 
 Names follow the firmware's PARAM groups `pid_attitude`, `pid_rate` (attitude_pid_controller.c), `posCtlPid`
 and `velCtlPid` (position_controller_pid.c). Default values are the CF2 platform defaults of FIRMWARE_SPEC.md
-§4, §5 and §11, identical in 2023.11 and 2026.08; the seed-simulink profile differs only in the yaw-rate Ki
-(16.67, SEED_SIMULINK.md §2). Values are given as the C literals (doubles); the twin rounds them to the
-profile's number type, as the firmware stores a double macro in a float field.
+§4, §5 and §11, identical in 2023.11 and 2026.08; a profile's parameter_overrides (profiles.py) change a
+release's defaults (the seed-simulink yaw-rate Ki). Values are given as the C literals (doubles); the twin
+rounds them to the profile's number type, as the firmware stores a double macro in a float field.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from .profiles import get_profile
 
 
 @dataclass(frozen=True)
@@ -81,17 +83,11 @@ _BASE: list[ParamSpec] = [
 PARAMETERS: dict[str, ParamSpec] = {p.name: p for p in _BASE}
 PARAMETER_NAMES: tuple[str, ...] = tuple(PARAMETERS)
 
-_SEED_OVERRIDES = {"pid_rate.yaw_ki": 16.67}
-
 
 def parameter_defaults(release: str) -> dict[str, float]:
     """Every parameter name with its default for the release (or profile) name."""
-    from .profiles import get_profile
-
-    get_profile(release)
     values = {p.name: p.default for p in _BASE}
-    if release == "seed-simulink":
-        values.update(_SEED_OVERRIDES)
+    values.update(get_profile(release).parameter_overrides)
     return values
 
 

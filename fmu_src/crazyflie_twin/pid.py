@@ -102,10 +102,6 @@ def pid_reset(pid: PidObject, actual) -> None:
     pid.deriv = pid.zero
 
 
-def pid_set_integral_limit(pid: PidObject, limit) -> None:
-    pid.i_limit = limit
-
-
 def _wrap(v, k180, k360):
     if v > k180:
         return v - k360
@@ -114,19 +110,22 @@ def _wrap(v, k180, k360):
     return v
 
 
-def pid_update(pid: PidObject, measured, flag: bool):
-    """One PID update; `flag` is isYawAngle (D on measurement) or updateError (D on error, 2023.11)."""
+def pid_update(pid: PidObject, measured, *, is_yaw_angle: bool = False, update_error: bool = True):
+    """One pidUpdate. The firmware's third argument changed meaning with the D term, so it is two here:
+    `is_yaw_angle` (D on measurement, 2024.10+): wrap the error and the measured change to +-180 deg;
+    `update_error` (D on error, 2023.11): recompute the error from desired - measured, or keep the one
+    pidSetError set. Each is ignored by the other kind of PID."""
     zero = pid.zero
     dt = pid.dt
     desired = pid.desired
     d_on_measurement = pid.d_on_measurement
     if d_on_measurement:
         error = desired - measured
-        if flag:
+        if is_yaw_angle:
             error = _wrap(error, pid.k180, pid.k360)
         pid.error = error
     else:
-        if flag:
+        if update_error:
             pid.error = desired - measured
         error = pid.error
 
@@ -135,7 +134,7 @@ def pid_update(pid: PidObject, measured, flag: bool):
 
     if d_on_measurement:
         delta = -(measured - pid.prev)
-        if flag:
+        if is_yaw_angle:
             delta = _wrap(delta, pid.k180, pid.k360)
         rate = delta / dt
     else:

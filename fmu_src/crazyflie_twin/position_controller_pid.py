@@ -41,7 +41,6 @@ class PositionController:
         "x_vel_max",
         "y_vel_max",
         "z_vel_max",
-        "update_error",
         "glibc",
         "k",
     )
@@ -54,7 +53,6 @@ class PositionController:
 
         self.pid_x, self.pid_y, self.pid_z = new(), new(), new()
         self.pid_vx, self.pid_vy, self.pid_vz = new(), new(), new()
-        self.update_error = not profile.d_on_measurement
         self.glibc = profile.glibc
         f32 = num is np.float32
         self.k = {
@@ -112,7 +110,6 @@ class PositionController:
     def position_controller(self, attitude, setpoint, state):
         """Writes attitude.roll/pitch (deg) and returns the thrust (counts)."""
         k = self.k
-        ue = self.update_error
         self.pid_x.output_limit = self.x_vel_max * k["vel_overhead"]
         self.pid_y.output_limit = self.y_vel_max * k["vel_overhead"]
         z_max = self.z_vel_max if self.z_vel_max > k["half"] else k["half"]  # fmaxf(zVelMax, 0.5f)
@@ -131,22 +128,21 @@ class PositionController:
         mode = setpoint.mode
         if mode[0] == MODE_ABS:
             self.pid_x.desired = setp_body_x
-            vsx = pid_update(self.pid_x, state_body_x, ue)
+            vsx = pid_update(self.pid_x, state_body_x)
         elif not setpoint.velocity_body:
             vsx = (sp_vel.x * c) + (sp_vel.y * s)
         if mode[1] == MODE_ABS:
             self.pid_y.desired = setp_body_y
-            vsy = pid_update(self.pid_y, state_body_y, ue)
+            vsy = pid_update(self.pid_y, state_body_y)
         elif not setpoint.velocity_body:
             vsy = (sp_vel.y * c) - (sp_vel.x * s)
         if mode[2] == MODE_ABS:
             self.pid_z.desired = sp_pos.z
-            vsz = pid_update(self.pid_z, pos.z, ue)
+            vsz = pid_update(self.pid_z, pos.z)
         return self.velocity_controller(attitude, vsx, vsy, vsz, state)
 
     def velocity_controller(self, attitude, vsx, vsy, vsz, state):
         k = self.k
-        ue = self.update_error
         self.pid_vx.output_limit = self.p_limit * k["rp_overhead"]
         self.pid_vy.output_limit = self.r_limit * k["rp_overhead"]
         self.pid_vz.output_limit = k["lim_vz"]
@@ -157,14 +153,14 @@ class PositionController:
         state_body_vy = (vel.y * c) - (vel.x * s)
 
         self.pid_vx.desired = vsx
-        attitude.pitch = -pid_update(self.pid_vx, state_body_vx, ue)
+        attitude.pitch = -pid_update(self.pid_vx, state_body_vx)
         self.pid_vy.desired = vsy
-        attitude.roll = -pid_update(self.pid_vy, state_body_vy, ue)
+        attitude.roll = -pid_update(self.pid_vy, state_body_vy)
         attitude.roll = constrain(attitude.roll, -self.r_limit, self.r_limit)
         attitude.pitch = constrain(attitude.pitch, -self.p_limit, self.p_limit)
 
         self.pid_vz.desired = vsz
-        thrust_raw = pid_update(self.pid_vz, vel.z, ue)
+        thrust_raw = pid_update(self.pid_vz, vel.z)
         thrust = (thrust_raw * k["thrust_scale"]) + self.thrust_base
         if thrust < self.thrust_min:
             thrust = self.thrust_min

@@ -37,6 +37,11 @@ class Profile:
     vbat_lpf: bool  # 2026.08 low-passes the supply voltage, starting at 4.2 V
     seed_motor_path: bool  # seed: mixer in double at attitude hits, saturation [0, 65535], no cap
     vz_output_limit: float  # (65535 div 2) / 1000 in the firmware; 65535 / 2 / 1000 in the seed
+    # roll/pitch in rate mode: 2023.11 resets that axis's attitude PID on every attitude tick
+    # (FIRMWARE_SPEC.md §14); 2026.08 and the seed only override the rate setpoint
+    velocity_mode_resets_attitude_pid: bool
+    # defaults that differ from params.py's platform defaults, as (parameter name, value) pairs
+    parameter_overrides: tuple[tuple[str, float], ...] = ()
 
 
 PROFILES: dict[str, Profile] = {
@@ -56,6 +61,7 @@ PROFILES: dict[str, Profile] = {
         vbat_lpf=False,
         seed_motor_path=False,
         vz_output_limit=32767 / 1000,
+        velocity_mode_resets_attitude_pid=True,
     ),
     "2026.08": Profile(
         name="2026.08",
@@ -73,6 +79,7 @@ PROFILES: dict[str, Profile] = {
         vbat_lpf=True,
         seed_motor_path=False,
         vz_output_limit=32767 / 1000,
+        velocity_mode_resets_attitude_pid=False,
     ),
     "seed-simulink": Profile(
         name="seed-simulink",
@@ -90,6 +97,8 @@ PROFILES: dict[str, Profile] = {
         vbat_lpf=False,
         seed_motor_path=True,
         vz_output_limit=65535 / 2 / 1000,
+        velocity_mode_resets_attitude_pid=False,
+        parameter_overrides=(("pid_rate.yaw_ki", 16.67),),  # the model's yaw-rate Ki (SEED_SIMULINK.md §2)
     ),
 }
 

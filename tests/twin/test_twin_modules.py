@@ -92,7 +92,7 @@ def test_pid_adds_p_d_i_ff_in_that_order() -> None:
     pid = make_pid(250, 500, 2.5, 0.5, 0.002)
     pid.i_limit = F(33.3)
     pid.desired, pid.prev, pid.integ = d, prev, integ0
-    out = pid_update(pid, m, False)
+    out = pid_update(pid, m)
     e = d - m
     p_term, d_term = kp * e, kd * ((-(m - prev)) / dt)
     i_term, ff_term = ki * (integ0 + (e * dt)), kff * d
@@ -106,10 +106,10 @@ def test_pid_clamps_the_integral_state_not_the_term() -> None:
     pid.i_limit = F(5.0)
     pid.desired = F(100.0)
     for _ in range(20):
-        out = pid_update(pid, F(0.0), False)  # e*dt = 1 per update: reaches the limit after 5
+        out = pid_update(pid, F(0.0))  # e*dt = 1 per update: reaches the limit after 5
     assert pid.integ == F(5.0) and out == F(10.0)
     pid.desired = F(-100.0)
-    out = pid_update(pid, F(0.0), False)  # the clamped state unwinds at once: 5 - 1 = 4
+    out = pid_update(pid, F(0.0))  # the clamped state unwinds at once: 5 - 1 = 4
     assert pid.integ == F(4.0) and out == F(8.0)
 
 
@@ -117,38 +117,38 @@ def test_pid_output_limit_is_symmetric() -> None:
     pid = make_pid(10, 0, 0, 0, 0.01)
     pid.output_limit = F(1.1)
     pid.desired = F(1.0)
-    assert pid_update(pid, F(0.0), False) == F(1.1)
+    assert pid_update(pid, F(0.0)) == F(1.1)
     pid.desired = F(-1.0)
-    assert pid_update(pid, F(0.0), False) == -F(1.1)
+    assert pid_update(pid, F(0.0)) == -F(1.1)
 
 
 def test_yaw_error_wraps_once() -> None:
     pid = make_pid(1, 0, 0, 0, 0.002)
     pid.desired = F(170.0)
-    assert pid_update(pid, F(-170.0), True) == F(-20.0)  # 340 -> -20
+    assert pid_update(pid, F(-170.0), is_yaw_angle=True) == F(-20.0)  # 340 -> -20
     pid.desired = F(-170.0)
-    assert pid_update(pid, F(170.0), True) == F(20.0)
+    assert pid_update(pid, F(170.0), is_yaw_angle=True) == F(20.0)
     pid.desired = F(179.0)
-    assert pid_update(pid, F(-541.0), True) == F(360.0)  # 720 - 360 once, not twice
+    assert pid_update(pid, F(-541.0), is_yaw_angle=True) == F(360.0)  # 720 - 360 once, not twice
 
 
 def test_d_on_measurement_has_no_kick_on_a_setpoint_step_or_a_yaw_crossing() -> None:
     pid = make_pid(0, 0, 1, 0, 0.002)
     pid.prev = F(179.0)
     pid.desired = F(0.0)
-    pid_update(pid, F(179.0), True)
+    pid_update(pid, F(179.0), is_yaw_angle=True)
     pid.desired = F(90.0)  # setpoint step: no D
-    assert pid_update(pid, F(179.0), True) == F(0.0)
+    assert pid_update(pid, F(179.0), is_yaw_angle=True) == F(0.0)
     # measurement crosses +-180 by 2 deg: delta -(-179 - 179) = 358 wraps to -2, D = -2/0.002
-    assert pid_update(pid, F(-179.0), True) == F(-2.0) / F(0.002)
+    assert pid_update(pid, F(-179.0), is_yaw_angle=True) == F(-2.0) / F(0.002)
 
 
 def test_d_on_error_kicks_on_a_setpoint_step_in_2023_11() -> None:
     pid = make_pid(0, 0, 1, 0, 0.002, d_on_measurement=False)
     pid.desired = F(0.0)
-    pid_update(pid, F(0.0), True)
+    pid_update(pid, F(0.0))
     pid.desired = F(1.0)
-    assert pid_update(pid, F(0.0), True) == F(1.0) / F(0.002)
+    assert pid_update(pid, F(0.0)) == F(1.0) / F(0.002)
 
 
 # ------------------------------------------------------ attitude_pid_controller.c, controller_pid.c
@@ -280,3 +280,28 @@ def test_other_propeller_sets_use_their_own_coefficients() -> None:
 def test_cap_angle_refuses_an_angle_it_could_never_wrap() -> None:
     with pytest.raises(ValueError, match="too large"):
         cap_angle(F(1e12), F(180.0), F(360.0))
+
+
+@pytest.mark.parametrize(("release", "resets"), [("2023.11", True), ("2026.08", False)])
+def test_roll_and_pitch_in_rate_mode_reset_their_attitude_pid_only_in_2023_11(release, resets) -> None:
+    # FIRMWARE_SPEC.md §14: in rate mode 2023.11 resets that axis's attitude PID every attitude tick; 2026.08
+    # only overrides the rate setpoint, so its attitude PID keeps integrating the attitude error.
+    from crazyflie_twin.controller_pid import ControllerPid
+    from crazyflie_twin.params import parameter_defaults
+    from crazyflie_twin.profiles import get_profile
+    from crazyflie_twin.stabilizer_types import MODE_ABS, MODE_VELOCITY, SensorData, Setpoint, State
+
+    zero = F(0.0)
+    ctl = ControllerPid(get_profile(release))
+    ctl.controller_pid_init(parameter_defaults(release))
+    setpoint, state, sensors, control = Setpoint(zero), State(zero), SensorData(zero), Control(zero)
+    setpoint.mode = (MODE_ABS, MODE_ABS, MODE_ABS, MODE_VELOCITY, MODE_VELOCITY, MODE_ABS, 0)
+    setpoint.thrust = F(30000.0)
+    state.attitude.roll, state.attitude.pitch = F(5.0), F(-3.0)  # an attitude error on both axes
+    for step in range(1, 21):
+        ctl.controller_pid(control, setpoint, sensors, state, step)
+    roll_pid, pitch_pid = ctl.attitude.pid_roll, ctl.attitude.pid_pitch
+    if resets:
+        assert (roll_pid.integ, roll_pid.error, pitch_pid.integ, pitch_pid.error) == (zero,) * 4
+    else:
+        assert roll_pid.integ != zero and pitch_pid.integ != zero

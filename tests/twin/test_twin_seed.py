@@ -85,11 +85,11 @@ def test_integrator_limit_acts_after_the_integrator_and_the_state_winds_up() -> 
     pid.i_limit = 5.0
     pid.desired = 100.0
     for _ in range(20):
-        out = pid_update(pid, 0.0, False)
+        out = pid_update(pid, 0.0)
     assert pid.integ == pytest.approx(20.0) and out == 10.0  # state 20, output uses sat(20) = 5
     pid.desired = -100.0
     for _ in range(10):
-        out = pid_update(pid, 0.0, False)
+        out = pid_update(pid, 0.0)
     assert pid.integ == pytest.approx(10.0) and out == 10.0  # still saturated after 10 reversed steps
 
 
