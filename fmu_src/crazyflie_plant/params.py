@@ -13,7 +13,8 @@ Sources:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 BATTERY_MODELS = ("polynomial", "double-exponential", "constant")
 ATTITUDE_MODES = ("quaternion-rk4", "seed-per-ms")
@@ -23,43 +24,83 @@ ATTITUDE_MODES = ("quaternion-rk4", "seed-per-ms")
 TAU_MOTOR_IDENTIFIED = 0.051
 
 
+def _field(default: object, unit: str | None, source: str, doc: str) -> Any:
+    """A PlantParams field with its FMI unit (None: not a Real), its source and a one-line description."""
+    return field(default=default, metadata={"unit": unit, "source": source, "doc": doc})
+
+
 @dataclass(frozen=True)
 class PlantParams:
-    """Every physical and numerical setting of the plant. Units SI; see the module docstring for sources."""
+    """Every physical and numerical setting of the plant, SI units; each field holds its unit, source and
+    description (PARAM_UNITS, PARAM_DOCS). The inertia entries are about the centre of mass in the body
+    frame, the full 6-decimal matrix of the model files; the off-diagonal ones are the matrix entries as
+    printed, not the products of inertia -∫xy dm."""
 
-    mass: float = 0.032  # kg; Table 1
-    g: float = 9.81  # m/s2; gravity, DESIGN.md (all presets); 0 allowed for torque-free tests
-    d: float = 0.065  # m; adjacent-motor distance, Table 1; moment arm d/2 (SEED_SIMULINK.md §3)
-    k_t: float = 2.87993e-8  # N.s2/rad2; thrust coefficient, Table 1 (3.1582e-10 N/rpm2)
-    k_q: float = 7.23850e-10  # N.m.s2/rad2; drag-torque coefficient, Table 1 (7.9379e-12 N.m/rpm2)
-    # Inertia-tensor entries I[i][j] in kg.m2, body frame about the centre of mass; Table 1 (full 6-decimal
-    # matrix of the model files). Off-diagonal entries are the matrix entries as printed, not -∫xy dm.
-    ixx: float = 16.57171e-6
-    iyy: float = 16.655602e-6  # Table 1 misprints 16.55602e-6 (SEED_SIMULINK.md §3)
-    izz: float = 29.261652e-6
-    ixy: float = 0.830806e-6
-    ixz: float = 0.718277e-6
-    iyz: float = 1.800197e-6
-    rpm_per_pwm: float = 0.2685  # rpm per PWM count; eq. (13)
-    rpm_offset: float = 4070.3  # rpm; eq. (13), the speed the affine map gives at PWM 0
-    v_nominal: float = 3.7  # V; eq. (13) divisor (3.7 at the paper's run, SEED_SIMULINK.md §5)
-    motor_stops_at_zero: bool = True  # PWM 0 -> rotor stopped (True) or the affine map's 4070 rpm (False)
-    tau_motor: float = TAU_MOTOR_IDENTIFIED  # s; first-order rotor-speed lag, 0 = static map (paper)
-    # kg.m2; rotor + propeller inertia about its axis. It adds the reaction torque of accelerating rotors to
-    # the yaw moment (needs tau_motor > 0 and quaternion-rk4); 0 = none, as in the paper (J_m = 0).
-    j_rotor: float = 0.0
-    battery: str = "polynomial"  # one of BATTERY_MODELS; "polynomial" is eq. (12)
-    v_constant: float = 3.7  # V; the voltage of the "constant" battery
-    attitude: str = "quaternion-rk4"  # one of ATTITUDE_MODES; "seed-per-ms" is SEED_SIMULINK.md §7.6
-    ground: bool = True  # floor at z = 0 (DESIGN.md); off only for free-flight numerical tests
-    x0: float = 0.0  # m; initial position, world NWU (DESIGN.md default: at rest at the origin)
-    y0: float = 0.0  # m
-    z0: float = 0.0  # m
-    yaw0: float = 0.0  # rad; initial yaw (initial roll and pitch are 0: the vehicle starts level)
-    p0: float = 0.0  # rad/s; initial body rates (for torque-free tests)
-    q0: float = 0.0  # rad/s
-    r0: float = 0.0  # rad/s
-    dt_max: float = 1e-3  # s; largest internal RK4 substep (a doStep of h uses ceil(h/dt_max) substeps)
+    mass: float = _field(0.032, "kg", "Table 1", "vehicle mass")
+    g: float = _field(9.81, "m/s2", "DESIGN.md (9.81 in all presets)", "gravitational acceleration")
+    d: float = _field(0.065, "m", "Table 1, SEED_SIMULINK.md §3", "adjacent-motor distance, moment arm d/2")
+    k_t: float = _field(
+        2.87993e-8, "N.s2/rad2", "Table 1 (3.1582e-10 N/rpm²)", "thrust coefficient F = k_t·ω²"
+    )
+    k_q: float = _field(
+        7.23850e-10, "N.m.s2/rad2", "Table 1 (7.9379e-12 N·m/rpm²)", "drag-torque coefficient Q = k_q·ω²"
+    )
+    ixx: float = _field(
+        16.57171e-6, "kg.m2", "Table 1", "inertia matrix entry I[0][0] about the centre of mass"
+    )
+    iyy: float = _field(
+        16.655602e-6, "kg.m2", "model files (Table 1 misprints 16.55602e-6)", "inertia matrix entry I[1][1]"
+    )
+    izz: float = _field(29.261652e-6, "kg.m2", "Table 1", "inertia matrix entry I[2][2]")
+    ixy: float = _field(0.830806e-6, "kg.m2", "Table 1", "inertia matrix entry I[0][1] = I[1][0]")
+    ixz: float = _field(0.718277e-6, "kg.m2", "Table 1", "inertia matrix entry I[0][2] = I[2][0]")
+    iyz: float = _field(1.800197e-6, "kg.m2", "Table 1", "inertia matrix entry I[1][2] = I[2][1]")
+    rpm_per_pwm: float = _field(0.2685, "rpm", "eq. (13)", "slope of the PWM-to-speed map, rpm per PWM count")
+    rpm_offset: float = _field(
+        4070.3, "rpm", "eq. (13)", "offset of the PWM-to-speed map (its speed at PWM 0)"
+    )
+    v_nominal: float = _field(
+        3.7, "V", "eq. (13), paper's run", "voltage divisor of the speed map, ω scales with V/v_nominal"
+    )
+    motor_stops_at_zero: bool = _field(
+        True, None, "DESIGN.md", "true: PWM 0 stops the rotor; false: the affine map's 4070.3 rpm"
+    )
+    tau_motor: float = _field(
+        TAU_MOTOR_IDENTIFIED,
+        "s",
+        "identified from the motor logs",
+        "first-order rotor-speed time constant, 0 = static map",
+    )
+    j_rotor: float = _field(
+        0.0,
+        "kg.m2",
+        "best: 2·k_q·ω_hover·tau_motor, the inertia the identified lag implies",
+        "rotor+propeller inertia: reaction yaw torque of accelerating rotors (with tau_motor > 0)",
+    )
+    battery: str = _field(
+        "polynomial",
+        None,
+        "",
+        "battery model: polynomial (eq. 12), double-exponential (paper's run), constant",
+    )
+    v_constant: float = _field(3.7, "V", "", "voltage of the constant battery model")
+    attitude: str = _field(
+        "quaternion-rk4",
+        None,
+        "",
+        "attitude update: quaternion-rk4 (accurate) or seed-per-ms (SEED_SIMULINK.md §7.6)",
+    )
+    ground: bool = _field(True, None, "DESIGN.md", "floor at z = 0; false only for free-flight tests")
+    x0: float = _field(0.0, "m", "", "initial position x, world NWU")
+    y0: float = _field(0.0, "m", "", "initial position y, world NWU")
+    z0: float = _field(0.0, "m", "", "initial height z, world NWU (0 = on the floor)")
+    yaw0: float = _field(0.0, "rad", "", "initial yaw (the vehicle starts level)")
+    p0: float = _field(0.0, "rad/s", "", "initial body roll rate")
+    q0: float = _field(0.0, "rad/s", "", "initial body pitch rate")
+    r0: float = _field(0.0, "rad/s", "", "initial body yaw rate")
+    dt_max: float = _field(
+        1e-3, "s", "", "largest internal RK4 substep; a step of h uses ceil(h/dt_max) equal substeps"
+    )
 
     def inertia(self) -> tuple[tuple[float, float, float], ...]:
         """The symmetric 3x3 inertia matrix, kg.m2."""
@@ -171,45 +212,9 @@ def params_for_preset(name: str = "best", **overrides: object) -> PlantParams:
     return validate(replace(PRESETS[name], **coerced))
 
 
-# One line per field for the FMU descriptions and the README: meaning and source.
+# Derived from the fields: the FMU variables' descriptions (meaning; source) and units.
 PARAM_DOCS: dict[str, str] = {
-    "mass": "vehicle mass; Table 1",
-    "g": "gravitational acceleration; DESIGN.md (9.81 in all presets)",
-    "d": "adjacent-motor distance, moment arm d/2; Table 1, SEED_SIMULINK.md §3",
-    "k_t": "thrust coefficient F = k_t·ω²; Table 1 (3.1582e-10 N/rpm²)",
-    "k_q": "drag-torque coefficient Q = k_q·ω²; Table 1 (7.9379e-12 N·m/rpm²)",
-    "ixx": "inertia matrix entry I[0][0] about the centre of mass; Table 1",
-    "iyy": "inertia matrix entry I[1][1]; model files (Table 1 misprints 16.55602e-6)",
-    "izz": "inertia matrix entry I[2][2]; Table 1",
-    "ixy": "inertia matrix entry I[0][1] = I[1][0]; Table 1",
-    "ixz": "inertia matrix entry I[0][2] = I[2][0]; Table 1",
-    "iyz": "inertia matrix entry I[1][2] = I[2][1]; Table 1",
-    "rpm_per_pwm": "slope of the PWM-to-speed map, rpm per PWM count; eq. (13)",
-    "rpm_offset": "offset of the PWM-to-speed map (its speed at PWM 0); eq. (13)",
-    "v_nominal": "voltage divisor of the speed map, ω scales with V/v_nominal; eq. (13), paper's run",
-    "motor_stops_at_zero": "true: PWM 0 stops the rotor; false: the affine map's 4070.3 rpm; DESIGN.md",
-    "tau_motor": "first-order rotor-speed time constant, 0 = static map; identified from the motor logs",
-    "j_rotor": "rotor+propeller inertia: reaction yaw torque of accelerating rotors (with tau_motor > 0); "
-    "best: 2·k_q·ω_hover·tau_motor, the inertia the identified lag implies",
-    "battery": "battery model: polynomial (eq. 12), double-exponential (paper's run), constant",
-    "v_constant": "voltage of the constant battery model",
-    "attitude": "attitude update: quaternion-rk4 (accurate) or seed-per-ms (SEED_SIMULINK.md §7.6)",
-    "ground": "floor at z = 0 (DESIGN.md); false only for free-flight tests",
-    "x0": "initial position x, world NWU",
-    "y0": "initial position y, world NWU",
-    "z0": "initial height z, world NWU (0 = on the floor)",
-    "yaw0": "initial yaw (the vehicle starts level)",
-    "p0": "initial body roll rate",
-    "q0": "initial body pitch rate",
-    "r0": "initial body yaw rate",
-    "dt_max": "largest internal RK4 substep; a step of h uses ceil(h/dt_max) equal substeps",
+    f.name: f.metadata["doc"] + (f"; {f.metadata['source']}" if f.metadata["source"] else "")
+    for f in fields(PlantParams)
 }
-
-PARAM_UNITS: dict[str, str] = {
-    "mass": "kg", "g": "m/s2", "d": "m", "k_t": "N.s2/rad2", "k_q": "N.m.s2/rad2",
-    "ixx": "kg.m2", "iyy": "kg.m2", "izz": "kg.m2", "ixy": "kg.m2", "ixz": "kg.m2", "iyz": "kg.m2",
-    "rpm_per_pwm": "rpm", "rpm_offset": "rpm", "v_nominal": "V", "tau_motor": "s", "j_rotor": "kg.m2",
-    "v_constant": "V",
-    "x0": "m", "y0": "m", "z0": "m", "yaw0": "rad", "p0": "rad/s", "q0": "rad/s", "r0": "rad/s",
-    "dt_max": "s",
-}  # fmt: skip
+PARAM_UNITS: dict[str, str] = {f.name: f.metadata["unit"] for f in fields(PlantParams) if f.metadata["unit"]}
