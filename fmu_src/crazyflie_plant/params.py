@@ -6,7 +6,7 @@ Sources:
   misprints 16.55602e-6; the model files hold 16.655602e-6).
 - "eq. (13)": the paper's PWM-to-rotor-speed map rpm = 0.2685·PWM + 4070.3, scaled by V/3.7.
 - "eq. (12)" and the double exponential: the paper's battery models (battery.py).
-- "identified": the motor time constant fitted to the paper's motor logs (identification.py).
+- "identified": the motor time constant fitted to the paper's motor logs (tools/identify_motor_lag.py).
 - Presets: DESIGN.md, "Plant presets".
 """
 
@@ -20,7 +20,7 @@ BATTERY_MODELS = ("polynomial", "double-exponential", "constant")
 ATTITUDE_MODES = ("quaternion-rk4", "seed-per-ms")
 
 # First-order motor time constant: joint fit to data/motor_pitch_oscillation_20s.csv (37 ms alone) and
-# data/motor_step_test_0p5s.csv (95 ms alone); identification.py, README.md "Motor time constant".
+# data/motor_step_test_0p5s.csv (95 ms alone); tools/identify_motor_lag.py, README.md "Motor time constant".
 TAU_MOTOR_IDENTIFIED = 0.051
 
 

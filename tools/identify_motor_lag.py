@@ -1,4 +1,9 @@
-"""Identification of the first-order motor time constant from the paper's motor logs.
+"""Identification of the first-order motor time constant from the paper's motor logs (an offline tool, not
+shipped in the FMU).
+
+Usage, from the repository root with the package installed (`pip install -e .`):
+    python -m tools.identify_motor_lag
+It prints the fit of each log and the joint fit that params.py's TAU_MOTOR_IDENTIFIED holds.
 
 Data: data/motor_pitch_oscillation_20s.csv (20 s aggressive pitch manoeuvre) and
 data/motor_step_test_0p5s.csv (0.5 s around an x-setpoint step), both at 100 Hz, from the paper's repository
@@ -30,8 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from .params import PRESETS
+from crazyflie_plant.params import PRESETS
 
 FS = 1000.0  # Hz, grid of the prediction
 GYRO_LPF_HZ = 80.0  # firmware gyro filter cutoff (FIRMWARE_SPEC.md: lpf2p 1 kHz / 80 Hz)
@@ -144,7 +148,7 @@ def fit_joint(logs: list[tuple[np.ndarray, np.ndarray, np.ndarray]], taus: np.nd
 
 
 def main() -> None:
-    data = Path(__file__).resolve().parents[2] / "data"
+    data = Path(__file__).resolve().parents[1] / "data"
     names = ("motor_pitch_oscillation_20s.csv", "motor_step_test_0p5s.csv")
     logs = [load_log(data / name) for name in names]
     for name, (t, pwm, q) in zip(names, logs, strict=True):

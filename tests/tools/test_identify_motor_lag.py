@@ -9,7 +9,8 @@ from plant_support import REPO  # noqa: F401  (import path for crazyflie_plant)
 # plant_support puts fmu_src on sys.path in a plain checkout, so it comes first
 # isort: split
 from crazyflie_plant import Plant, params_for_preset
-from crazyflie_plant.identification import fit_lag, load_log
+
+from tools.identify_motor_lag import fit_lag, load_log
 
 
 def _synthetic_log(tau: float, seconds: float = 4.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -50,8 +51,9 @@ def test_motor_logs_read_with_the_body_pitch_sign():
 
 @pytest.mark.slow
 def test_shipped_motor_time_constant_is_the_joint_fit_of_the_motor_logs():
-    from crazyflie_plant.identification import fit_joint
     from crazyflie_plant.params import TAU_MOTOR_IDENTIFIED
+
+    from tools.identify_motor_lag import fit_joint
 
     names = ("motor_pitch_oscillation_20s.csv", "motor_step_test_0p5s.csv")
     logs = [load_log(REPO / "data" / n) for n in names]
