@@ -27,6 +27,7 @@ from .params import PlantParams, params_for_preset, validate
 from .rigid_body import normalised, quat_exp_rate, quat_from_yaw, quat_mul, quat_to_euler
 from .rotors import PWM_MAX, RPM_TO_RAD_S
 from .rotors import body_wrench as _wrench
+from .rotors import yaw_sum as _against_spin
 
 OUTPUT_NAMES = (
     "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "roll", "pitch", "yaw",
@@ -154,14 +155,9 @@ class Plant:
         # body wrench at the nominal voltage; without motor lag it scales with (V/V_nominal)^2
         # Thrusts first, then their sums: the operation order of the reference results (issue 3 bit-identity;
         # k_t * (s1 + s2 + s3 + s4) rounds differently).
-        kt, arm = self._kt, self._arm
+        kt = self._kt
         t1, t2, t3, t4 = kt * b1 * b1, kt * b2 * b2, kt * b3 * b3, kt * b4 * b4
-        self._wrench0 = (
-            t1 + t2 + t3 + t4,
-            arm * (-t1 - t2 + t3 + t4),
-            arm * (-t1 + t2 + t3 - t4),
-            self._kq * (-b1 * b1 + b2 * b2 - b3 * b3 + b4 * b4),
-        )
+        self._wrench0 = _wrench(t1, t2, t3, t4, b1 * b1, b2 * b2, b3 * b3, b4 * b4, 1.0, self._arm, self._kq)
 
     # ------------------------------------------------------------------ stepping
     def do_step(self, t: float, h: float) -> None:
@@ -185,7 +181,7 @@ class Plant:
         rates = self._rates
         volt = self._battery.voltage
         inv_vn = 1.0 / p.v_nominal
-        kt, kq, arm = p.k_t, p.k_q, 0.5 * p.d
+        kt, kq, akt = p.k_t, p.k_q, 0.5 * p.d * p.k_t
         weight = p.mass * p.g
         lag = self._lag
         inv_tau = 1.0 / p.tau_motor if lag else 0.0
@@ -232,23 +228,27 @@ class Plant:
                     (b3 * s3 - k3) * inv_tau,
                     (b4 * s3 - k4) * inv_tau,
                 )
-                fa, txa, tya, tza = _wrench(o1, o2, o3, o4, kt, kq, arm)
+                q1, q2, q3, q4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
+                fa, txa, tya, tza = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
                 if on_ground and fa <= weight:
                     o1 += h6 * (d1a + 2.0 * (d1b + d1c) + d1d)
                     o2 += h6 * (d2a + 2.0 * (d2b + d2c) + d2d)
                     o3 += h6 * (d3a + 2.0 * (d3b + d3c) + d3d)
                     o4 += h6 * (d4a + 2.0 * (d4b + d4c) + d4d)
                     continue
-                fb, txb, tyb, tzb = _wrench(e1, e2, e3, e4, kt, kq, arm)
-                fc, txc, tyc, tzc = _wrench(g1, g2, g3, g4, kt, kq, arm)
-                fd, txd, tyd, tzd = _wrench(k1, k2, k3, k4, kt, kq, arm)
+                q1, q2, q3, q4 = e1 * e1, e2 * e2, e3 * e3, e4 * e4
+                fb, txb, tyb, tzb = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
+                q1, q2, q3, q4 = g1 * g1, g2 * g2, g3 * g3, g4 * g4
+                fc, txc, tyc, tzc = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
+                q1, q2, q3, q4 = k1 * k1, k2 * k2, k3 * k3, k4 * k4
+                fd, txd, tyd, tzd = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
                 if jr:
-                    # the motors' reaction to accelerating the rotors, signed like their drag torques
-                    # (M1, M3 counter-clockwise): τz += J·(−ω̇1 + ω̇2 − ω̇3 + ω̇4)
-                    tza += jr * (-d1a + d2a - d3a + d4a)
-                    tzb += jr * (-d1b + d2b - d3b + d4b)
-                    tzc += jr * (-d1c + d2c - d3c + d4c)
-                    tzd += jr * (-d1d + d2d - d3d + d4d)
+                    # the motors' reaction to accelerating the rotors, signed like their drag torques:
+                    # τz += J·Σ −spin_i·ω̇_i
+                    tza += jr * _against_spin(d1a, d2a, d3a, d4a)
+                    tzb += jr * _against_spin(d1b, d2b, d3b, d4b)
+                    tzc += jr * _against_spin(d1c, d2c, d3c, d4c)
+                    tzd += jr * _against_spin(d1d, d2d, d3d, d4d)
                 o1 += h6 * (d1a + 2.0 * (d1b + d1c) + d1d)
                 o2 += h6 * (d2a + 2.0 * (d2b + d2c) + d2d)
                 o3 += h6 * (d3a + 2.0 * (d3b + d3c) + d3d)
@@ -316,7 +316,7 @@ class Plant:
         rates = self._rates
         volt = self._battery.voltage
         inv_vn = 1.0 / p.v_nominal
-        kt, kq, arm = self._kt, self._kq, self._arm
+        kt, kq, akt = self._kt, self._kq, self._arm * self._kt
         weight = p.mass * p.g
         lag = self._lag
         inv_tau = 1.0 / p.tau_motor if lag else 0.0
@@ -333,7 +333,8 @@ class Plant:
         def stage(sv, age, sp, sq, sr, s1, s2, s3, s4):
             """(ax, ay, az, ṗ, q̇, ṙ, rotor accelerations) at one RK4 stage."""
             if lag:
-                f, tx, ty, tz = _wrench(s1, s2, s3, s4, kt, kq, arm)
+                q1, q2, q3, q4 = s1 * s1, s2 * s2, s3 * s3, s4 * s4
+                f, tx, ty, tz = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
                 d1, d2, d3, d4 = (
                     (b1 * sv - s1) * inv_tau, (b2 * sv - s2) * inv_tau,
                     (b3 * sv - s3) * inv_tau, (b4 * sv - s4) * inv_tau,
@@ -350,7 +351,11 @@ class Plant:
             tk = t + k * dt
             va = volt(tk, power) * inv_vn
             if on_ground:
-                f = _wrench(o1, o2, o3, o4, kt, kq, arm)[0] if lag else f0 * va * va
+                if lag:
+                    q1, q2, q3, q4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
+                    f = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)[0]
+                else:
+                    f = f0 * va * va
                 if f <= weight:
                     if lag:
                         o1 += dt * (b1 * va - o1) * inv_tau

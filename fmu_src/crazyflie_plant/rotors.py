@@ -1,28 +1,89 @@
-"""Rotor speed, thrust and drag torque of the four Crazyflie motors.
+"""The four Crazyflie rotors: their geometry as data, and the body wrench they produce.
 
 Sources: the paper's eq. (13), rpm = 0.2685·PWM + 4070.3, ω = rpm·2π/60 · V/3.7; F_i = k_t ω_i² and
-Q_i = k_q ω_i² (Table 1). The body moments follow the paper's eqs. (6)-(7) with the firmware's motor
-numbering (DESIGN.md: M1 front-right, M2 rear-right, M3 rear-left, M4 front-left; M1 and M3 spin
-counter-clockwise seen from above), motors at (±d/2, ±d/2):
+Q_i = k_q ω_i² (Table 1); the body moments of eqs. (6)-(7) with the firmware's motor numbering (DESIGN.md).
+
+``ROTORS`` is the one home of the geometry: each rotor's position in the body frame (x forward, y left) in
+units of the moment arm d/2, and its spin seen from above. The moments follow from it: τx = Σ y_i·T_i,
+τy = −Σ x_i·T_i, and each rotor's drag torque (and the reaction to its acceleration) acts against its spin,
+τz = −Σ spin_i·Q_i. With the table below that is
     τx = (d/2)(-T1 - T2 + T3 + T4),  τy = (d/2)(-T1 + T2 + T3 - T4),  τz = -Q1 + Q2 - Q3 + Q4.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 PWM_MAX = 65535
 
 
+class Rotor(NamedTuple):
+    name: str
+    x: int  # position forward, in units of the arm d/2
+    y: int  # position left, in units of the arm d/2
+    spin: int  # +1 counter-clockwise seen from above, -1 clockwise
+
+
+ROTORS: tuple[Rotor, ...] = (
+    Rotor("M1 front-right", x=1, y=-1, spin=1),
+    Rotor("M2 rear-right", x=-1, y=-1, spin=-1),
+    Rotor("M3 rear-left", x=-1, y=1, spin=1),
+    Rotor("M4 front-left", x=1, y=1, spin=-1),
+)
+
+
+def _signed_sum(signs: list[int], names: list[str]) -> str:
+    """'-a1 - a2 + a3 + a4' for signs (-1, -1, 1, 1): the sum as plain adds and subtracts."""
+    text = ""
+    for sign, name in zip(signs, names, strict=True):
+        if sign not in (1, -1):
+            raise ValueError(f"rotor geometry sign {sign!r} is not +1 or -1")
+        text += ("-" if sign < 0 else "") + name if not text else (" - " if sign < 0 else " + ") + name
+    return text
+
+
+def _compile_wrench() -> dict[str, object]:
+    # The wrench runs up to four times per 1 ms substep. Written out from ROTORS as plain adds and
+    # subtracts, it costs what a hand-written formula costs (multiplying by ±1 in a loop made each call
+    # about 50 % slower) and rounds exactly as the reference trajectories were computed: ((-a - b) + c) + d.
+    lift, drag, rate = ["l1", "l2", "l3", "l4"], ["q1", "q2", "q3", "q4"], ["a1", "a2", "a3", "a4"]
+    roll = _signed_sum([r.y for r in ROTORS], lift)
+    pitch = _signed_sum([-r.x for r in ROTORS], lift)
+    against_spin = [-r.spin for r in ROTORS]
+    source = f"""
 def body_wrench(
-    w1: float, w2: float, w3: float, w4: float, k_t: float, k_q: float, arm: float
+    l1: float, l2: float, l3: float, l4: float, q1: float, q2: float, q3: float, q4: float,
+    force_gain: float, moment_gain: float, drag_gain: float,
 ) -> tuple[float, float, float, float]:
-    """(total thrust N, τx, τy, τz N.m) in the body frame for rotor speeds in rad/s; arm = d/2."""
-    s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4
+    \"\"\"{_WRENCH_DOC}\"\"\"
     return (
-        k_t * (s1 + s2 + s3 + s4),
-        arm * k_t * (-s1 - s2 + s3 + s4),
-        arm * k_t * (-s1 + s2 + s3 - s4),
-        k_q * (-s1 + s2 - s3 + s4),
+        force_gain * (l1 + l2 + l3 + l4),
+        moment_gain * ({roll}),
+        moment_gain * ({pitch}),
+        drag_gain * ({_signed_sum(against_spin, drag)}),
     )
+
+
+def yaw_sum(a1: float, a2: float, a3: float, a4: float) -> float:
+    \"\"\"{_YAW_DOC}\"\"\"
+    return {_signed_sum(against_spin, rate)}
+"""
+    namespace: dict[str, object] = {}
+    exec(compile(source, "<crazyflie_plant.rotors>", "exec"), namespace)
+    return namespace
+
+
+_WRENCH_DOC = """(total thrust N, τx, τy, τz N.m) in the body frame: the one wrench computation of the plant.
+
+    l_i and q_i are the rotors' lift and drag terms: F = force_gain·Σ l_i, τx and τy = moment_gain·(signed
+    Σ l_i), τz = drag_gain·(signed Σ q_i), the signs from ROTORS. The plant passes squared speeds with the
+    gains (k_t, (d/2)·k_t, k_q), or thrusts k_t·ω·ω and squared speeds with (1, d/2, k_q): the two operation
+    orders its reference trajectories were computed with."""
+_YAW_DOC = """Σ −spin_i·a_i: per-rotor values that act against the spin (the reaction to rotor acceleration),
+    summed about body z with the drag torque's signs."""
+
+_GENERATED = _compile_wrench()
+body_wrench = _GENERATED["body_wrench"]
+yaw_sum = _GENERATED["yaw_sum"]
