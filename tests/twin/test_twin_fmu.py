@@ -119,26 +119,22 @@ def test_fmu_state_restore_continues_bit_for_bit(controller_fmu: Path, unzip_dir
     assert as_bits(second) == as_bits(first) and as_bits(third) == as_bits(first)
 
 
-def test_fmu_refuses_a_non_finite_input(controller_fmu: Path, unzip_dir: str) -> None:
-    ctl = Controller(controller_fmu, unzip_dir)
-    rec = {n: 0.0 for n in REAL_INPUTS} | {"sp_active": True, "z_sp": 0.5, "vbat": 3.7, "q": float("nan")}
+@pytest.mark.parametrize(
+    ("release", "bad_input", "message"),
+    [(None, {"q": float("nan")}, "input q is not finite"), ("2024.10", {}, "unknown release '2024.10'")],
+    ids=["non-finite input", "unknown release"],
+)
+def test_fmu_refuses_the_step_and_logs_why(
+    controller_fmu: Path, unzip_dir: str, release: str | None, bad_input: dict, message: str
+) -> None:
+    ctl = Controller(controller_fmu, unzip_dir, release)
+    rec = {n: 0.0 for n in REAL_INPUTS} | {"sp_active": True, "z_sp": 0.5, "vbat": 3.7} | bad_input
     try:
         with pytest.raises(FMICallException, match="fmi2DoStep"):
             ctl.step(0, rec)
     finally:
         ctl.fmu.freeInstance()
-    assert any("input q is not finite" in m for m in ctl.messages), ctl.messages
-
-
-def test_fmu_refuses_to_step_with_an_unknown_release(controller_fmu: Path, unzip_dir: str) -> None:
-    ctl = Controller(controller_fmu, unzip_dir, "2024.10")
-    rec = {n: 0.0 for n in REAL_INPUTS} | {"sp_active": True, "z_sp": 0.5, "vbat": 3.7}
-    try:
-        with pytest.raises(FMICallException, match="fmi2DoStep"):
-            ctl.step(0, rec)
-    finally:
-        ctl.fmu.freeInstance()
-    assert any("unknown release '2024.10'" in m for m in ctl.messages), ctl.messages
+    assert any(message in m for m in ctl.messages), ctl.messages
 
 
 def test_fmu_parameter_reaches_the_controller(controller_fmu: Path, unzip_dir: str) -> None:
