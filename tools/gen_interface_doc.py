@@ -48,12 +48,18 @@ def declared_variables(fmu_name: str) -> tuple[str, list[dict[str, str]]]:
     from harness.build import FMUS, fix_model_description
 
     source = next(s for s in FMUS if s.name == fmu_name)
-    sys.modules.setdefault(source.glue, fmi_glue)  # the name the build gives the glue inside this FMU
-    spec = importlib.util.spec_from_file_location(f"_interface_doc_{fmu_name}", source.script_path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    cls = getattr(module, fmu_name)
-    instance = cls(instance_name="interface-doc", resources=str(REPO))
+    aliased = source.glue not in sys.modules
+    if aliased:  # the adapter imports the glue by the name the build gives it inside the FMU
+        sys.modules[source.glue] = fmi_glue
+    try:
+        spec = importlib.util.spec_from_file_location(f"_interface_doc_{fmu_name}", source.script_path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        cls = getattr(module, fmu_name)
+        instance = cls(instance_name="interface-doc", resources=str(REPO))
+    finally:
+        if aliased:
+            del sys.modules[source.glue]
     xml = fix_model_description(ET.tostring(instance.to_xml()), cls.UNITS, fmu_name)
     root = ET.fromstring(xml)
     rows = []
