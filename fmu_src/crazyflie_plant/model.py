@@ -65,6 +65,16 @@ class Plant:
         self._rates = self._make_rates()
         self._map = (float(p.rpm_per_pwm), float(p.rpm_offset), p.motor_stops_at_zero)
         self._kt, self._kq, self._arm = p.k_t, p.k_q, 0.5 * p.d
+        # per substep: 1/V_nominal, k_t, k_q, (d/2)·k_t, weight, 1/tau_motor and J_rotor (with lag)
+        self._step_constants = (
+            1.0 / p.v_nominal,
+            p.k_t,
+            p.k_q,
+            0.5 * p.d * p.k_t,
+            p.mass * p.g,
+            1.0 / p.tau_motor if self._lag else 0.0,
+            p.j_rotor if self._lag else 0.0,
+        )
         self._uses_load = self._battery.uses_load
         self.reset()
 
@@ -177,21 +187,16 @@ class Plant:
         self._update_outputs(t + h)
 
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
-        p = self.params
         rates = self._rates
         volt = self._battery.voltage
-        inv_vn = 1.0 / p.v_nominal
-        kt, kq, akt = p.k_t, p.k_q, 0.5 * p.d * p.k_t
-        weight = p.mass * p.g
+        inv_vn, kt, kq, akt, weight, inv_tau, jr = self._step_constants
         lag = self._lag
-        inv_tau = 1.0 / p.tau_motor if lag else 0.0
-        jr = p.j_rotor if lag else 0.0
         f0, tx0, ty0, tz0 = self._wrench0
         b1, b2, b3, b4 = self._base
         px, py, pz, vx, vy, vz = self._px, self._py, self._pz, self._vx, self._vy, self._vz
         qw, qx, qy, qz, wp, wq, wr = self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr
         o1, o2, o3, o4 = self._o1, self._o2, self._o3, self._o4
-        on_ground, has_ground = self._on_ground, p.ground
+        on_ground, has_ground = self._on_ground, self.params.ground
         power = self._shaft_power()
         h2, h6 = 0.5 * dt, dt / 6.0
         for k in range(n):
@@ -230,11 +235,12 @@ class Plant:
                 )
                 q1, q2, q3, q4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
                 fa, txa, tya, tza = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
+                # the rotors advance whether or not the body leaves the floor
+                o1 += h6 * (d1a + 2.0 * (d1b + d1c) + d1d)
+                o2 += h6 * (d2a + 2.0 * (d2b + d2c) + d2d)
+                o3 += h6 * (d3a + 2.0 * (d3b + d3c) + d3d)
+                o4 += h6 * (d4a + 2.0 * (d4b + d4c) + d4d)
                 if on_ground and fa <= weight:
-                    o1 += h6 * (d1a + 2.0 * (d1b + d1c) + d1d)
-                    o2 += h6 * (d2a + 2.0 * (d2b + d2c) + d2d)
-                    o3 += h6 * (d3a + 2.0 * (d3b + d3c) + d3d)
-                    o4 += h6 * (d4a + 2.0 * (d4b + d4c) + d4d)
                     continue
                 q1, q2, q3, q4 = e1 * e1, e2 * e2, e3 * e3, e4 * e4
                 fb, txb, tyb, tzb = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
@@ -249,10 +255,6 @@ class Plant:
                     tzb += jr * _against_spin(d1b, d2b, d3b, d4b)
                     tzc += jr * _against_spin(d1c, d2c, d3c, d4c)
                     tzd += jr * _against_spin(d1d, d2d, d3d, d4d)
-                o1 += h6 * (d1a + 2.0 * (d1b + d1c) + d1d)
-                o2 += h6 * (d2a + 2.0 * (d2b + d2c) + d2d)
-                o3 += h6 * (d3a + 2.0 * (d3b + d3c) + d3d)
-                o4 += h6 * (d4a + 2.0 * (d4b + d4c) + d4d)
             else:
                 sa, sb, sd = s1 * s1, s2 * s2, s3 * s3
                 fa = f0 * sa
@@ -312,21 +314,17 @@ class Plant:
         since the substep start, as the seed's Memory-block update does at the solver's minor steps.
         The seed runs at 1 ms, the default dt_max.
         """
-        p = self.params
         rates = self._rates
         volt = self._battery.voltage
-        inv_vn = 1.0 / p.v_nominal
-        kt, kq, akt = self._kt, self._kq, self._arm * self._kt
-        weight = p.mass * p.g
+        inv_vn, kt, kq, akt, weight, inv_tau, _ = self._step_constants
         lag = self._lag
-        inv_tau = 1.0 / p.tau_motor if lag else 0.0
         f0, tx0, ty0, tz0 = self._wrench0
         b1, b2, b3, b4 = self._base
         px, py, pz, vx, vy, vz = self._px, self._py, self._pz, self._vx, self._vy, self._vz
         wp, wq, wr = self._wp, self._wq, self._wr
         o1, o2, o3, o4 = self._o1, self._o2, self._o3, self._o4
         q = (self._qw, self._qx, self._qy, self._qz)
-        on_ground, has_ground = self._on_ground, p.ground
+        on_ground, has_ground = self._on_ground, self.params.ground
         power = self._shaft_power()
         h2, h6 = 0.5 * dt, dt / 6.0
 
