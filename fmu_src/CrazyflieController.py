@@ -11,20 +11,10 @@ from typing import Any
 import crazyflie_twin_fmi_glue as glue
 from crazyflie_twin import PARAMETERS, PROFILES, PROPELLERS, Stabilizer, parameter_defaults
 from crazyflie_twin.io import INPUT_NAMES, SIGNALS
+from crazyflie_twin.params import PARAM_UNITS
 from crazyflie_twin.profiles import DEFAULT_PROPELLERS, DEFAULT_RELEASE, check_propellers, get_profile
 
 _REAL_INPUTS = tuple(row[0] for row in SIGNALS if row[1] == "input" and row[2] == "Real")
-_CAST = {"Real": float, "Integer": int, "Boolean": bool}
-_TYPE = {row[0]: row[2] for row in SIGNALS}
-
-
-def _param_unit(name: str) -> str:
-    field = name.split(".")[1]
-    if field in ("rLimit", "pLimit"):
-        return "deg"
-    if field.endswith("VelMax"):
-        return "m/s"
-    return "1"
 
 
 class CrazyflieController(glue.Slave):
@@ -35,9 +25,7 @@ class CrazyflieController(glue.Slave):
         "Simulink controller (seed-simulink, not the firmware)"
     )
     MODEL_PACKAGE = "crazyflie_twin"
-    UNITS: dict[str, str] = glue.units_of(
-        SIGNALS, {name: _param_unit(name) for name, spec in PARAMETERS.items() if not spec.is_uint16}
-    )
+    UNITS: dict[str, str] = glue.units_of(SIGNALS, PARAM_UNITS)
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -57,27 +45,20 @@ class CrazyflieController(glue.Slave):
                 getter=lambda name=name: getattr(self, name),
                 setter=lambda v, name=name: self.refused_after_init(name) or setattr(self, name, str(v)),
             )
-        self.add_signals(
+        self.forward_signals(
             SIGNALS,
-            lambda name: lambda cast=_CAST[_TYPE[name]]: cast(getattr(self._twin, name)),
-            lambda name: lambda v, cast=_CAST[_TYPE[name]]: setattr(self._twin, name, cast(v)),
+            lambda: self._twin,
             variability={
                 "input Boolean": "discrete",
                 "output Integer": "discrete",
                 "output Real": "discrete",
             },
         )
-        for name, spec in PARAMETERS.items():
-            cast = int if spec.is_uint16 else float
-            self.add(
-                name,
-                "parameter",
-                "Integer" if spec.is_uint16 else "Real",
-                f"firmware parameter {name}: {spec.description}",
-                variability="tunable",
-                getter=lambda name=name, cast=cast: cast(self._effective(name)),
-                setter=lambda v, name=name: self._set_param(name, v),
-            )
+        self.add_parameters(
+            {name: "Integer" if spec.is_uint16 else "Real" for name, spec in PARAMETERS.items()},
+            {name: f"firmware parameter {name}: {spec.description}" for name, spec in PARAMETERS.items()},
+            "tunable",
+        )
 
     def _effective(self, name: str) -> float:
         if name in self._explicit:

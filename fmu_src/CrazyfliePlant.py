@@ -38,16 +38,7 @@ class CrazyfliePlant(glue.Slave):
             setter=self._set_preset,
         )
         self.add_signals(SIGNALS, self._reader, self._writer, variability={"input Integer": "discrete"})
-        for name in FIELD_NAMES:
-            self.add(
-                name,
-                "parameter",
-                _KIND[FIELD_TYPES[name]],
-                PARAM_DOCS[name],
-                variability="fixed",
-                getter=lambda name=name: self._effective(name),
-                setter=lambda v, name=name: self._set_param(name, v),
-            )
+        self.add_parameters({name: _KIND[FIELD_TYPES[name]] for name in FIELD_NAMES}, PARAM_DOCS, "fixed")
 
     def _reader(self, name: str) -> Any:
         if name in INPUT_NAMES:

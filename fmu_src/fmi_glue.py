@@ -32,6 +32,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+_CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 STATE_VERSION = 1
 
 
@@ -100,6 +101,40 @@ class Slave(Fmi2Slave):
             elif put is not None:
                 options["setter"] = put(name)
             self.add(name, causality, kind, doc, **options)
+
+    def forward_signals(
+        self, signals: Iterable[tuple], model: Callable[[], object], variability: dict[str, str]
+    ) -> None:
+        """Register io.py SIGNALS rows as same-named attributes of the object model() returns, converted
+        to the FMI type on the way in and out."""
+        cast = {row[0]: _CASTS[row[2]] for row in signals}
+        self.add_signals(
+            signals,
+            lambda name: lambda: cast[name](getattr(model(), name)),
+            lambda name: lambda v: setattr(model(), name, cast[name](v)),
+            variability,
+        )
+
+    def add_parameters(self, kinds: dict[str, str], docs: dict[str, str], variability: str) -> None:
+        """Register parameters (name -> FMI type), read through _effective and written through _set_param."""
+        for name, kind in kinds.items():
+            self.add(
+                name,
+                "parameter",
+                kind,
+                docs[name],
+                variability=variability,
+                getter=lambda name=name, cast=_CASTS[kind]: cast(self._effective(name)),
+                setter=lambda v, name=name: self._set_param(name, v),
+            )
+
+    def _effective(self, name: str) -> Any:
+        """The value parameter `name` has (or will have after initialisation)."""
+        raise NotImplementedError
+
+    def _set_param(self, name: str, value: Any) -> None:
+        """Take a value of parameter `name` from the master."""
+        raise NotImplementedError
 
     # ------------------------------------------------------------------ failures and parameters
     def _fail(self, message: str) -> None:

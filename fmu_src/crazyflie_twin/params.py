@@ -84,6 +84,17 @@ PARAMETERS: dict[str, ParamSpec] = {p.name: p for p in _BASE}
 PARAMETER_NAMES: tuple[str, ...] = tuple(PARAMETERS)
 
 
+def _unit(spec: ParamSpec) -> str:
+    field = spec.name.split(".")[1]
+    if field in ("rLimit", "pLimit"):
+        return "deg"
+    return "m/s" if field.endswith("VelMax") else "1"  # gains are in the firmware's mixed units
+
+
+# FMI units of the Real parameters (the uint16 ones are Integers, which carry no unit in FMI 2.0)
+PARAM_UNITS: dict[str, str] = {p.name: _unit(p) for p in _BASE if not p.is_uint16}
+
+
 def parameter_defaults(release: str) -> dict[str, float]:
     """Every parameter name with its default for the release (or profile) name."""
     values = {p.name: p.default for p in _BASE}
