@@ -47,7 +47,7 @@ class CrazyflieController(glue.Slave):
             )
         self.forward_signals(
             SIGNALS,
-            lambda: self._twin,
+            "_twin",
             variability={
                 "input Boolean": "discrete",
                 "output Integer": "discrete",

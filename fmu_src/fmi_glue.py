@@ -102,18 +102,20 @@ class Slave(Fmi2Slave):
                 options["setter"] = put(name)
             self.add(name, causality, kind, doc, **options)
 
-    def forward_signals(
-        self, signals: Iterable[tuple], model: Callable[[], object], variability: dict[str, str]
-    ) -> None:
-        """Register io.py SIGNALS rows as same-named attributes of the object model() returns, converted
-        to the FMI type on the way in and out."""
-        cast = {row[0]: _CASTS[row[2]] for row in signals}
-        self.add_signals(
-            signals,
-            lambda name: lambda: cast[name](getattr(model(), name)),
-            lambda name: lambda v: setattr(model(), name, cast[name](v)),
-            variability,
-        )
+    def forward_signals(self, signals: Iterable[tuple], model: str, variability: dict[str, str]) -> None:
+        """Register io.py SIGNALS rows as same-named attributes of the model object in attribute `model`
+        of this adapter; inputs are converted to their FMI type, Integer outputs to int."""
+        kind = {row[0]: row[2] for row in signals}
+
+        def get(name: str) -> Callable[[], Any]:
+            read = attrgetter(f"{model}.{name}")  # one C-level lookup per get: called every tick
+            return (lambda: int(read(self))) if kind[name] == "Integer" else (lambda: read(self))
+
+        def put(name: str) -> Callable[[Any], None]:
+            cast = _CASTS[kind[name]]
+            return lambda v: setattr(getattr(self, model), name, cast(v))
+
+        self.add_signals(signals, get, put, variability)
 
     def add_parameters(self, kinds: dict[str, str], docs: dict[str, str], variability: str) -> None:
         """Register parameters (name -> FMI type), read through _effective and written through _set_param."""
