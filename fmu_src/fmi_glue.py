@@ -241,10 +241,12 @@ class Slave(Fmi2Slave):
 
     @classmethod
     def _fmu_state_from_bytes(cls, state: bytes) -> dict[str, Any]:
-        # pythonfmu 0.7.0 turns an exception raised here into fmi2Fatal, from a callback where a raise
-        # has corrupted the host interpreter before (refused_after_init). So a blob that is not this FMU's
-        # state is never raised on: it becomes a refusal marker that fmi2SetFMUstate logs as an error and
-        # that makes the instance refuse every further doStep.
+        # pythonfmu 0.7.0 gives these callbacks two outcomes only: fmi2OK, or fmi2Fatal when they raise
+        # (measured for _fmu_state_from_bytes and _set_fmu_state: "Fatal py exception encountered"), and a
+        # raise inside a pythonfmu callback has corrupted a Python host's interpreter before (see
+        # refused_after_init). So a blob that is not this FMU's state is never raised on: it becomes a
+        # refusal marker; fmi2SetFMUstate then logs the reason as an error, keeps the instance's own state
+        # and latches it failed, so the next doStep returns fmi2Error with that reason in the log.
         try:
             return decode_state(state, cls.__name__, _model_classes(cls))
         except Exception as err:  # noqa: BLE001 - see above: refuse, never raise
