@@ -64,3 +64,21 @@ def test_each_fmu_ships_its_package_readme_as_documentation(built_fmus):
         page = zipfile.ZipFile(built_fmus[source.name]).read("documentation/index.html").decode()
         first_line = (source.package_path / "README.md").read_text().splitlines()[0]
         assert html.escape(first_line) in page, source.name
+
+
+def test_each_fmu_ships_the_glue_under_a_name_of_its_own(built_fmus):
+    # Two FMUs in one process share sys.modules (PythonFMU #228): a glue module both ship under one name
+    # would be loaded once, from whichever FMU came first.
+    import zipfile
+
+    from harness.build import GLUE
+
+    glue = GLUE.read_bytes()
+    shipped = {}
+    for name, fmu in built_fmus.items():
+        files = zipfile.ZipFile(fmu).namelist()
+        modules = [f for f in files if f.startswith("resources/") and f.endswith("_fmi_glue.py")]
+        assert len(modules) == 1 and "resources/fmi_glue.py" not in files, (name, modules)
+        assert zipfile.ZipFile(fmu).read(modules[0]) == glue
+        shipped[name] = modules[0]
+    assert len(set(shipped.values())) == len(shipped), shipped
