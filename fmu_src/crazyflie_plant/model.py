@@ -27,6 +27,7 @@ from .params import PlantParams, params_for_preset, validate
 from .rigid_body import normalised, quat_exp_rate, quat_from_yaw, quat_mul, quat_to_euler
 from .rotors import PWM_MAX, RPM_TO_RAD_S
 from .rotors import body_wrench as _wrench
+from .rotors import lag_stages as _lag_stages
 from .rotors import yaw_sum as _against_spin
 
 OUTPUT_NAMES = (
@@ -206,33 +207,11 @@ class Plant:
             s3 = volt(tk + dt, power) * inv_vn
             if lag:
                 # rotor speeds at the four RK4 stages (their ODE does not depend on the body)
-                d1a, d2a, d3a, d4a = (
-                    (b1 * s1 - o1) * inv_tau,
-                    (b2 * s1 - o2) * inv_tau,
-                    (b3 * s1 - o3) * inv_tau,
-                    (b4 * s1 - o4) * inv_tau,
-                )
-                e1, e2, e3, e4 = o1 + h2 * d1a, o2 + h2 * d2a, o3 + h2 * d3a, o4 + h2 * d4a
-                d1b, d2b, d3b, d4b = (
-                    (b1 * s2 - e1) * inv_tau,
-                    (b2 * s2 - e2) * inv_tau,
-                    (b3 * s2 - e3) * inv_tau,
-                    (b4 * s2 - e4) * inv_tau,
-                )
-                g1, g2, g3, g4 = o1 + h2 * d1b, o2 + h2 * d2b, o3 + h2 * d3b, o4 + h2 * d4b
-                d1c, d2c, d3c, d4c = (
-                    (b1 * s2 - g1) * inv_tau,
-                    (b2 * s2 - g2) * inv_tau,
-                    (b3 * s2 - g3) * inv_tau,
-                    (b4 * s2 - g4) * inv_tau,
-                )
-                k1, k2, k3, k4 = o1 + dt * d1c, o2 + dt * d2c, o3 + dt * d3c, o4 + dt * d4c
-                d1d, d2d, d3d, d4d = (
-                    (b1 * s3 - k1) * inv_tau,
-                    (b2 * s3 - k2) * inv_tau,
-                    (b3 * s3 - k3) * inv_tau,
-                    (b4 * s3 - k4) * inv_tau,
-                )
+                (d1a, d2a, d3a, d4a, e1, e2, e3, e4, d1b, d2b, d3b, d4b, g1, g2, g3, g4,
+                 d1c, d2c, d3c, d4c, k1, k2, k3, k4, d1d, d2d, d3d, d4d) = _lag_stages(
+                    o1, o2, o3, o4, b1 * s1, b2 * s1, b3 * s1, b4 * s1,
+                    b1 * s2, b2 * s2, b3 * s2, b4 * s2, b1 * s3, b2 * s3, b3 * s3, b4 * s3, inv_tau, h2, dt,
+                )  # fmt: skip
                 q1, q2, q3, q4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
                 fa, txa, tya, tza = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
                 # the rotors advance whether or not the body leaves the floor

@@ -87,3 +87,28 @@ _YAW_DOC = """Σ −spin_i·a_i: per-rotor values that act against the spin (the
 _GENERATED = _compile_wrench()
 body_wrench = _GENERATED["body_wrench"]
 yaw_sum = _GENERATED["yaw_sum"]
+
+
+def lag_stages(
+    o1: float, o2: float, o3: float, o4: float,
+    a1: float, a2: float, a3: float, a4: float,
+    m1: float, m2: float, m3: float, m4: float,
+    z1: float, z2: float, z3: float, z4: float,
+    inv_tau: float, h2: float, dt: float,
+) -> tuple[float, ...]:  # fmt: skip
+    """The four classical-RK4 stages of the first-order rotor lag ω̇ = (ω_ss − ω)/τ over one substep.
+
+    o: the speeds at the substep start; a, m, z: the steady-state speeds at its start, middle and end.
+    Returns the stage derivatives and stage speeds in stage order: ω̇(a) ×4, ω(b) ×4, ω̇(b) ×4, ω(c) ×4,
+    ω̇(c) ×4, ω(d) ×4, ω̇(d) ×4 (the rotors' ODE does not depend on the body, so these need no body state)."""
+    d1a, d2a, d3a, d4a = (a1 - o1) * inv_tau, (a2 - o2) * inv_tau, (a3 - o3) * inv_tau, (a4 - o4) * inv_tau
+    e1, e2, e3, e4 = o1 + h2 * d1a, o2 + h2 * d2a, o3 + h2 * d3a, o4 + h2 * d4a
+    d1b, d2b, d3b, d4b = (m1 - e1) * inv_tau, (m2 - e2) * inv_tau, (m3 - e3) * inv_tau, (m4 - e4) * inv_tau
+    g1, g2, g3, g4 = o1 + h2 * d1b, o2 + h2 * d2b, o3 + h2 * d3b, o4 + h2 * d4b
+    d1c, d2c, d3c, d4c = (m1 - g1) * inv_tau, (m2 - g2) * inv_tau, (m3 - g3) * inv_tau, (m4 - g4) * inv_tau
+    k1, k2, k3, k4 = o1 + dt * d1c, o2 + dt * d2c, o3 + dt * d3c, o4 + dt * d4c
+    d1d, d2d, d3d, d4d = (z1 - k1) * inv_tau, (z2 - k2) * inv_tau, (z3 - k3) * inv_tau, (z4 - k4) * inv_tau
+    return (
+        d1a, d2a, d3a, d4a, e1, e2, e3, e4, d1b, d2b, d3b, d4b, g1, g2, g3, g4,
+        d1c, d2c, d3c, d4c, k1, k2, k3, k4, d1d, d2d, d3d, d4d,
+    )  # fmt: skip
