@@ -28,7 +28,7 @@ from .rigid_body import normalised, quat_exp_rate, quat_from_yaw, quat_mul, quat
 from .rotors import PWM_MAX, RPM_TO_RAD_S
 from .rotors import body_wrench as _wrench
 from .rotors import lag_stages as _lag_stages
-from .rotors import yaw_sum as _against_spin
+from .rotors import yaw_sums as _against_spin
 
 OUTPUT_NAMES = (
     "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "roll", "pitch", "yaw",
@@ -230,10 +230,13 @@ class Plant:
                 if jr:
                     # the motors' reaction to accelerating the rotors, signed like their drag torques:
                     # τz += J·Σ −spin_i·ω̇_i
-                    tza += jr * _against_spin(d1a, d2a, d3a, d4a)
-                    tzb += jr * _against_spin(d1b, d2b, d3b, d4b)
-                    tzc += jr * _against_spin(d1c, d2c, d3c, d4c)
-                    tzd += jr * _against_spin(d1d, d2d, d3d, d4d)
+                    ra, rb, rc, rd = _against_spin(
+                        d1a, d2a, d3a, d4a, d1b, d2b, d3b, d4b, d1c, d2c, d3c, d4c, d1d, d2d, d3d, d4d
+                    )
+                    tza += jr * ra
+                    tzb += jr * rb
+                    tzc += jr * rc
+                    tzd += jr * rd
             else:
                 sa, sb, sd = s1 * s1, s2 * s2, s3 * s3
                 fa = f0 * sa

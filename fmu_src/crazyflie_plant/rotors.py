@@ -48,7 +48,8 @@ def _compile_wrench() -> dict[str, object]:
     # The wrench runs up to four times per 1 ms substep. Written out from ROTORS as plain adds and
     # subtracts, it costs what a hand-written formula costs (multiplying by ±1 in a loop made each call
     # about 50 % slower) and rounds exactly as the reference trajectories were computed: ((-a - b) + c) + d.
-    lift, drag, rate = ["l1", "l2", "l3", "l4"], ["q1", "q2", "q3", "q4"], ["a1", "a2", "a3", "a4"]
+    lift, drag = ["l1", "l2", "l3", "l4"], ["q1", "q2", "q3", "q4"]
+    stage = {name: [f"{name}{i}" for i in range(1, 5)] for name in "abcd"}
     roll = _signed_sum([r.y for r in ROTORS], lift)
     pitch = _signed_sum([-r.x for r in ROTORS], lift)
     against_spin = [-r.spin for r in ROTORS]
@@ -66,9 +67,17 @@ def body_wrench(
     )
 
 
-def yaw_sum(a1: float, a2: float, a3: float, a4: float) -> float:
+def yaw_sums(
+    a1: float, a2: float, a3: float, a4: float, b1: float, b2: float, b3: float, b4: float,
+    c1: float, c2: float, c3: float, c4: float, d1: float, d2: float, d3: float, d4: float,
+) -> tuple[float, float, float, float]:
     \"\"\"{_YAW_DOC}\"\"\"
-    return {_signed_sum(against_spin, rate)}
+    return (
+        {_signed_sum(against_spin, stage["a"])},
+        {_signed_sum(against_spin, stage["b"])},
+        {_signed_sum(against_spin, stage["c"])},
+        {_signed_sum(against_spin, stage["d"])},
+    )
 """
     namespace: dict[str, object] = {}
     exec(compile(source, "<crazyflie_plant.rotors>", "exec"), namespace)
@@ -81,12 +90,13 @@ _WRENCH_DOC = """(total thrust N, τx, τy, τz N.m) in the body frame: the one 
     Σ l_i), τz = drag_gain·(signed Σ q_i), the signs from ROTORS. The plant passes squared speeds with the
     gains (k_t, (d/2)·k_t, k_q), or thrusts k_t·ω·ω and squared speeds with (1, d/2, k_q): the two operation
     orders its reference trajectories were computed with."""
-_YAW_DOC = """Σ −spin_i·a_i: per-rotor values that act against the spin (the reaction to rotor acceleration),
-    summed about body z with the drag torque's signs."""
+_YAW_DOC = """(Σ −spin_i·a_i, Σ −spin_i·b_i, Σ −spin_i·c_i, Σ −spin_i·d_i): four sets of per-rotor values that
+    act against the spin (the reaction to rotor acceleration at the four RK4 stages), each summed about body
+    z with the drag torque's signs; one call for the four, as it runs every substep."""
 
 _GENERATED = _compile_wrench()
 body_wrench = _GENERATED["body_wrench"]
-yaw_sum = _GENERATED["yaw_sum"]
+yaw_sums = _GENERATED["yaw_sums"]
 
 
 def lag_stages(

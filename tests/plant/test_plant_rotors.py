@@ -8,7 +8,7 @@ from plant_support import K_Q, K_T, MOTOR_DRAG_SIGN, MOTOR_XY, D, wrench_from_ge
 
 # plant_support puts fmu_src on sys.path in a plain checkout, so it comes first
 # isort: split
-from crazyflie_plant.rotors import ROTORS, body_wrench, yaw_sum
+from crazyflie_plant.rotors import ROTORS, body_wrench, yaw_sums
 
 
 def test_rotor_table_is_the_design_layout():
@@ -31,6 +31,7 @@ def test_both_operation_orders_give_the_geometric_wrench(seed):
         assert got == pytest.approx((thrust, *torque), rel=1e-12, abs=1e-18)
 
 
-def test_yaw_sum_has_the_drag_torque_signs():
-    values = (1.0, 10.0, 100.0, 1000.0)
-    assert yaw_sum(*values) == sum(MOTOR_DRAG_SIGN[i] * v for i, v in enumerate(values, start=1))
+def test_yaw_sums_have_the_drag_torque_signs():
+    groups = [tuple(float(10**k * (j + 1)) for k in range(4)) for j in range(4)]
+    expected = tuple(sum(MOTOR_DRAG_SIGN[i] * v for i, v in enumerate(g, start=1)) for g in groups)
+    assert yaw_sums(*(v for g in groups for v in g)) == expected
