@@ -27,6 +27,8 @@ from .params import PlantParams, params_for_preset, validate
 from .rigid_body import normalised, quat_exp_rate, quat_from_yaw, quat_mul, quat_to_euler
 from .rotors import PWM_MAX, RPM_TO_RAD_S
 from .rotors import body_wrench as _wrench
+from .rotors import lag_stages as _lag_stages
+from .rotors import yaw_sums as _against_spin
 
 OUTPUT_NAMES = (
     "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "roll", "pitch", "yaw",
@@ -64,6 +66,16 @@ class Plant:
         self._rates = self._make_rates()
         self._map = (float(p.rpm_per_pwm), float(p.rpm_offset), p.motor_stops_at_zero)
         self._kt, self._kq, self._arm = p.k_t, p.k_q, 0.5 * p.d
+        # per substep: 1/V_nominal, k_t, k_q, (d/2)·k_t, weight, 1/tau_motor and J_rotor (with lag)
+        self._step_constants = (
+            1.0 / p.v_nominal,
+            p.k_t,
+            p.k_q,
+            0.5 * p.d * p.k_t,
+            p.mass * p.g,
+            1.0 / p.tau_motor if self._lag else 0.0,
+            p.j_rotor if self._lag else 0.0,
+        )
         self._uses_load = self._battery.uses_load
         self.reset()
 
@@ -154,14 +166,9 @@ class Plant:
         # body wrench at the nominal voltage; without motor lag it scales with (V/V_nominal)^2
         # Thrusts first, then their sums: the operation order of the reference results (issue 3 bit-identity;
         # k_t * (s1 + s2 + s3 + s4) rounds differently).
-        kt, arm = self._kt, self._arm
+        kt = self._kt
         t1, t2, t3, t4 = kt * b1 * b1, kt * b2 * b2, kt * b3 * b3, kt * b4 * b4
-        self._wrench0 = (
-            t1 + t2 + t3 + t4,
-            arm * (-t1 - t2 + t3 + t4),
-            arm * (-t1 + t2 + t3 - t4),
-            self._kq * (-b1 * b1 + b2 * b2 - b3 * b3 + b4 * b4),
-        )
+        self._wrench0 = _wrench(t1, t2, t3, t4, b1 * b1, b2 * b2, b3 * b3, b4 * b4, 1.0, self._arm, self._kq)
 
     # ------------------------------------------------------------------ stepping
     def do_step(self, t: float, h: float) -> None:
@@ -181,21 +188,16 @@ class Plant:
         self._update_outputs(t + h)
 
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
-        p = self.params
         rates = self._rates
         volt = self._battery.voltage
-        inv_vn = 1.0 / p.v_nominal
-        kt, kq, arm = p.k_t, p.k_q, 0.5 * p.d
-        weight = p.mass * p.g
+        inv_vn, kt, kq, akt, weight, inv_tau, jr = self._step_constants
         lag = self._lag
-        inv_tau = 1.0 / p.tau_motor if lag else 0.0
-        jr = p.j_rotor if lag else 0.0
         f0, tx0, ty0, tz0 = self._wrench0
         b1, b2, b3, b4 = self._base
         px, py, pz, vx, vy, vz = self._px, self._py, self._pz, self._vx, self._vy, self._vz
         qw, qx, qy, qz, wp, wq, wr = self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr
         o1, o2, o3, o4 = self._o1, self._o2, self._o3, self._o4
-        on_ground, has_ground = self._on_ground, p.ground
+        on_ground, has_ground = self._on_ground, self.params.ground
         power = self._shaft_power()
         h2, h6 = 0.5 * dt, dt / 6.0
         for k in range(n):
@@ -205,54 +207,36 @@ class Plant:
             s3 = volt(tk + dt, power) * inv_vn
             if lag:
                 # rotor speeds at the four RK4 stages (their ODE does not depend on the body)
-                d1a, d2a, d3a, d4a = (
-                    (b1 * s1 - o1) * inv_tau,
-                    (b2 * s1 - o2) * inv_tau,
-                    (b3 * s1 - o3) * inv_tau,
-                    (b4 * s1 - o4) * inv_tau,
-                )
-                e1, e2, e3, e4 = o1 + h2 * d1a, o2 + h2 * d2a, o3 + h2 * d3a, o4 + h2 * d4a
-                d1b, d2b, d3b, d4b = (
-                    (b1 * s2 - e1) * inv_tau,
-                    (b2 * s2 - e2) * inv_tau,
-                    (b3 * s2 - e3) * inv_tau,
-                    (b4 * s2 - e4) * inv_tau,
-                )
-                g1, g2, g3, g4 = o1 + h2 * d1b, o2 + h2 * d2b, o3 + h2 * d3b, o4 + h2 * d4b
-                d1c, d2c, d3c, d4c = (
-                    (b1 * s2 - g1) * inv_tau,
-                    (b2 * s2 - g2) * inv_tau,
-                    (b3 * s2 - g3) * inv_tau,
-                    (b4 * s2 - g4) * inv_tau,
-                )
-                k1, k2, k3, k4 = o1 + dt * d1c, o2 + dt * d2c, o3 + dt * d3c, o4 + dt * d4c
-                d1d, d2d, d3d, d4d = (
-                    (b1 * s3 - k1) * inv_tau,
-                    (b2 * s3 - k2) * inv_tau,
-                    (b3 * s3 - k3) * inv_tau,
-                    (b4 * s3 - k4) * inv_tau,
-                )
-                fa, txa, tya, tza = _wrench(o1, o2, o3, o4, kt, kq, arm)
-                if on_ground and fa <= weight:
-                    o1 += h6 * (d1a + 2.0 * (d1b + d1c) + d1d)
-                    o2 += h6 * (d2a + 2.0 * (d2b + d2c) + d2d)
-                    o3 += h6 * (d3a + 2.0 * (d3b + d3c) + d3d)
-                    o4 += h6 * (d4a + 2.0 * (d4b + d4c) + d4d)
-                    continue
-                fb, txb, tyb, tzb = _wrench(e1, e2, e3, e4, kt, kq, arm)
-                fc, txc, tyc, tzc = _wrench(g1, g2, g3, g4, kt, kq, arm)
-                fd, txd, tyd, tzd = _wrench(k1, k2, k3, k4, kt, kq, arm)
-                if jr:
-                    # the motors' reaction to accelerating the rotors, signed like their drag torques
-                    # (M1, M3 counter-clockwise): τz += J·(−ω̇1 + ω̇2 − ω̇3 + ω̇4)
-                    tza += jr * (-d1a + d2a - d3a + d4a)
-                    tzb += jr * (-d1b + d2b - d3b + d4b)
-                    tzc += jr * (-d1c + d2c - d3c + d4c)
-                    tzd += jr * (-d1d + d2d - d3d + d4d)
+                (d1a, d2a, d3a, d4a, e1, e2, e3, e4, d1b, d2b, d3b, d4b, g1, g2, g3, g4,
+                 d1c, d2c, d3c, d4c, k1, k2, k3, k4, d1d, d2d, d3d, d4d) = _lag_stages(
+                    o1, o2, o3, o4, b1 * s1, b2 * s1, b3 * s1, b4 * s1,
+                    b1 * s2, b2 * s2, b3 * s2, b4 * s2, b1 * s3, b2 * s3, b3 * s3, b4 * s3, inv_tau, h2, dt,
+                )  # fmt: skip
+                q1, q2, q3, q4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
+                fa, txa, tya, tza = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
+                # the rotors advance whether or not the body leaves the floor
                 o1 += h6 * (d1a + 2.0 * (d1b + d1c) + d1d)
                 o2 += h6 * (d2a + 2.0 * (d2b + d2c) + d2d)
                 o3 += h6 * (d3a + 2.0 * (d3b + d3c) + d3d)
                 o4 += h6 * (d4a + 2.0 * (d4b + d4c) + d4d)
+                if on_ground and fa <= weight:
+                    continue
+                q1, q2, q3, q4 = e1 * e1, e2 * e2, e3 * e3, e4 * e4
+                fb, txb, tyb, tzb = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
+                q1, q2, q3, q4 = g1 * g1, g2 * g2, g3 * g3, g4 * g4
+                fc, txc, tyc, tzc = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
+                q1, q2, q3, q4 = k1 * k1, k2 * k2, k3 * k3, k4 * k4
+                fd, txd, tyd, tzd = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
+                if jr:
+                    # the motors' reaction to accelerating the rotors, signed like their drag torques:
+                    # τz += J·Σ −spin_i·ω̇_i
+                    ra, rb, rc, rd = _against_spin(
+                        d1a, d2a, d3a, d4a, d1b, d2b, d3b, d4b, d1c, d2c, d3c, d4c, d1d, d2d, d3d, d4d
+                    )
+                    tza += jr * ra
+                    tzb += jr * rb
+                    tzc += jr * rc
+                    tzd += jr * rd
             else:
                 sa, sb, sd = s1 * s1, s2 * s2, s3 * s3
                 fa = f0 * sa
@@ -312,28 +296,25 @@ class Plant:
         since the substep start, as the seed's Memory-block update does at the solver's minor steps.
         The seed runs at 1 ms, the default dt_max.
         """
-        p = self.params
         rates = self._rates
         volt = self._battery.voltage
-        inv_vn = 1.0 / p.v_nominal
-        kt, kq, arm = self._kt, self._kq, self._arm
-        weight = p.mass * p.g
+        inv_vn, kt, kq, akt, weight, inv_tau, _ = self._step_constants
         lag = self._lag
-        inv_tau = 1.0 / p.tau_motor if lag else 0.0
         f0, tx0, ty0, tz0 = self._wrench0
         b1, b2, b3, b4 = self._base
         px, py, pz, vx, vy, vz = self._px, self._py, self._pz, self._vx, self._vy, self._vz
         wp, wq, wr = self._wp, self._wq, self._wr
         o1, o2, o3, o4 = self._o1, self._o2, self._o3, self._o4
         q = (self._qw, self._qx, self._qy, self._qz)
-        on_ground, has_ground = self._on_ground, p.ground
+        on_ground, has_ground = self._on_ground, self.params.ground
         power = self._shaft_power()
         h2, h6 = 0.5 * dt, dt / 6.0
 
         def stage(sv, age, sp, sq, sr, s1, s2, s3, s4):
             """(ax, ay, az, ṗ, q̇, ṙ, rotor accelerations) at one RK4 stage."""
             if lag:
-                f, tx, ty, tz = _wrench(s1, s2, s3, s4, kt, kq, arm)
+                q1, q2, q3, q4 = s1 * s1, s2 * s2, s3 * s3, s4 * s4
+                f, tx, ty, tz = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
                 d1, d2, d3, d4 = (
                     (b1 * sv - s1) * inv_tau, (b2 * sv - s2) * inv_tau,
                     (b3 * sv - s3) * inv_tau, (b4 * sv - s4) * inv_tau,
@@ -350,7 +331,11 @@ class Plant:
             tk = t + k * dt
             va = volt(tk, power) * inv_vn
             if on_ground:
-                f = _wrench(o1, o2, o3, o4, kt, kq, arm)[0] if lag else f0 * va * va
+                if lag:
+                    q1, q2, q3, q4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
+                    f = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)[0]
+                else:
+                    f = f0 * va * va
                 if f <= weight:
                     if lag:
                         o1 += dt * (b1 * va - o1) * inv_tau

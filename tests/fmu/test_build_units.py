@@ -4,7 +4,7 @@ from xml.etree import ElementTree as ET
 
 import pytest
 
-from harness.fmu_build import BuildError, fix_model_description
+from harness.build import BuildError, fix_model_description
 
 _XML = b"""<?xml version='1.0' encoding='UTF-8'?>
 <fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
@@ -46,7 +46,7 @@ def test_build_after_an_fmu_ran_in_process_still_ships_the_wrapper_binaries(plan
 
     from fmpy import simulate_fmu
 
-    from harness.fmu_build import FMUS, build_fmu
+    from harness.build import FMUS, build_fmu
 
     simulate_fmu(str(plant_fmu), stop_time=0.002, output_interval=0.001)
     built = build_fmu(FMUS[0], tmp_path)
@@ -58,9 +58,27 @@ def test_each_fmu_ships_its_package_readme_as_documentation(built_fmus):
     import html
     import zipfile
 
-    from harness.fmu_build import FMUS
+    from harness.build import FMUS
 
     for source in FMUS:
         page = zipfile.ZipFile(built_fmus[source.name]).read("documentation/index.html").decode()
         first_line = (source.package_path / "README.md").read_text().splitlines()[0]
         assert html.escape(first_line) in page, source.name
+
+
+def test_each_fmu_ships_the_glue_under_a_name_of_its_own(built_fmus):
+    # Two FMUs in one process share sys.modules (PythonFMU #228): a glue module both ship under one name
+    # would be loaded once, from whichever FMU came first.
+    import zipfile
+
+    from harness.build import GLUE
+
+    glue = GLUE.read_bytes()
+    shipped = {}
+    for name, fmu in built_fmus.items():
+        files = zipfile.ZipFile(fmu).namelist()
+        modules = [f for f in files if f.startswith("resources/") and f.endswith("_fmi_glue.py")]
+        assert len(modules) == 1 and "resources/fmi_glue.py" not in files, (name, modules)
+        assert zipfile.ZipFile(fmu).read(modules[0]) == glue
+        shipped[name] = modules[0]
+    assert len(set(shipped.values())) == len(shipped), shipped
