@@ -9,10 +9,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from harness.mapping import load_mapping
-from harness.master import Master
-from harness.recorder import FlightResult
-from harness.setpoints import SetpointSchedule, default_scenario, load_setpoints
+from harness.cosim.fmi import Master
+from harness.cosim.mapping import load_mapping
+from harness.cosim.recorder import FlightResult
+from harness.cosim.setpoints import SetpointSchedule, default_scenario, load_setpoints
+from harness.resources import fmu_cache_dir
 
 
 def _whole_ms(seconds: float, what: str) -> int:
@@ -47,7 +48,7 @@ def run_flight(
     if plant is None or controller is None:
         from harness.fmu_build import ensure_built
 
-        built = ensure_built()
+        built = ensure_built(fmu_cache_dir())
         plant = plant or built["CrazyfliePlant"]
         controller = controller or built["CrazyflieController"]
     if setpoints is None:

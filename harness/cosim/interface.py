@@ -1,17 +1,36 @@
 """The FMU interface contract the master relies on, and the check of a model description against it.
 
-Facts come from DESIGN.md ("The FMU interface contract"): variable names, causality, type and unit per role.
-Only the variables the closed loop needs are required; the rest of the contract (quaternion, rotor speeds,
-diagnostic outputs) is recorded when an FMU offers it. A mapping renames contract names to the names an FMU
-from another tool uses, and may connect an Integer to a Real (converted explicitly by the master).
+The contract is derived, never written out here: names, causalities, types and units come from the FMUs'
+own tables, crazyflie_plant.io.SIGNALS and crazyflie_twin.io.SIGNALS (plain data, no FMI code). The closed
+loop needs the controller's inputs that are not setpoints (the plant outputs it reads every tick), the
+setpoint inputs, and the PWM that the controller outputs and the plant takes in. The rest of each table
+(quaternion, rotor speeds, diagnostic outputs) is recorded when an FMU offers it. A mapping renames contract
+names to the names an FMU from another tool uses, and may connect an Integer to a Real (converted explicitly
+by the master).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from importlib.util import module_from_spec, spec_from_file_location
 from pathlib import Path
+from types import ModuleType
 
 from fmpy import read_model_description
+
+from harness.resources import model_package_dir
+
+
+def _io_table(package: str) -> ModuleType:
+    """A model package's io.py, loaded by file under a private name (see resources.model_package_dir: the
+    FMUs this process loads import their own crazyflie_plant / crazyflie_twin)."""
+    spec = spec_from_file_location(f"harness.cosim._{package}_io", model_package_dir(package) / "io.py")
+    module = module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+plant_io, twin_io = _io_table("crazyflie_plant"), _io_table("crazyflie_twin")
 
 
 class InterfaceError(ValueError):
@@ -24,39 +43,37 @@ class Expected:
     causality: str
     type: str
     unit: str | None  # None for Integer/Boolean/String (FMI 2 has no unit attribute for them)
+    description: str = ""
 
 
-def _reals(names: str, causality: str, unit: str) -> list[Expected]:
-    return [Expected(n, causality, "Real", unit) for n in names.split()]
+def _table(signals: tuple[tuple[str, str, str, str | None, str], ...]) -> dict[str, Expected]:
+    return {row[0]: Expected(*row) for row in signals}
 
 
+PLANT_SIGNALS: dict[str, Expected] = _table(plant_io.SIGNALS)
+CONTROLLER_SIGNALS: dict[str, Expected] = _table(twin_io.SIGNALS)
+
+SETPOINT_SIGNALS: tuple[str, ...] = twin_io.SETPOINT_NAMES
+SETPOINT_REALS: tuple[str, ...] = tuple(n for n in SETPOINT_SIGNALS if CONTROLLER_SIGNALS[n].type == "Real")
 # Plant outputs that the controller reads every tick, in the order the master transfers them.
-STATE_SIGNALS: tuple[str, ...] = tuple("x y z vx vy vz roll pitch yaw p q r vbat".split())
-PWM_SIGNALS: tuple[str, ...] = ("m1", "m2", "m3", "m4")
-SETPOINT_REALS: tuple[str, ...] = ("x_sp", "y_sp", "z_sp", "yaw_sp")
+STATE_SIGNALS: tuple[str, ...] = tuple(n for n in twin_io.INPUT_NAMES if n not in SETPOINT_SIGNALS)
+# Controller outputs that drive the plant.
+PWM_SIGNALS: tuple[str, ...] = tuple(n for n in twin_io.OUTPUT_NAMES if n in plant_io.INPUT_NAMES)
 
-_STATE_UNITS = {
-    "x": "m", "y": "m", "z": "m",
-    "vx": "m/s", "vy": "m/s", "vz": "m/s",
-    "roll": "rad", "pitch": "rad", "yaw": "rad",
-    "p": "rad/s", "q": "rad/s", "r": "rad/s",
-    "vbat": "V",
-}  # fmt: skip
-
-PLANT_REQUIRED: tuple[Expected, ...] = tuple(
-    [Expected(n, "input", "Integer", None) for n in PWM_SIGNALS]
-    + [Expected(n, "output", "Real", _STATE_UNITS[n]) for n in STATE_SIGNALS]
-)
+PLANT_REQUIRED: tuple[Expected, ...] = tuple(PLANT_SIGNALS[n] for n in (*PWM_SIGNALS, *STATE_SIGNALS))
 CONTROLLER_REQUIRED: tuple[Expected, ...] = tuple(
-    [Expected("sp_active", "input", "Boolean", None)]
-    + _reals("x_sp y_sp z_sp", "input", "m")
-    + _reals("yaw_sp", "input", "rad")
-    + [Expected(n, "input", "Real", _STATE_UNITS[n]) for n in STATE_SIGNALS]
-    + [Expected(n, "output", "Integer", None) for n in PWM_SIGNALS]
+    CONTROLLER_SIGNALS[n] for n in (*SETPOINT_SIGNALS, *STATE_SIGNALS, *PWM_SIGNALS)
 )
 REQUIRED = {"plant": PLANT_REQUIRED, "controller": CONTROLLER_REQUIRED}
 
-# Integer and Real may be joined through a mapping; the master converts (see master.real_to_int).
+
+def signal_unit(name: str) -> str | None:
+    """The unit of a signal of either FMU, from the io tables (None: not a signal, or no FMI unit)."""
+    exp = PLANT_SIGNALS.get(name) or CONTROLLER_SIGNALS.get(name)
+    return exp.unit if exp is not None else None
+
+
+# Integer and Real may be joined through a mapping; the master converts (see harness.cosim.fmi.real_to_int).
 _CONVERTIBLE = {frozenset(("Integer", "Real"))}
 
 

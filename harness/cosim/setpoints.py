@@ -8,10 +8,16 @@ A schedule is a list of change points at whole milliseconds; between them the la
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from bisect import bisect_right
+from collections.abc import Callable
+from dataclasses import dataclass, fields
 from pathlib import Path
 
-from harness.flightlog import SETPOINT_COLUMNS, FlightLogError, Table, read_table
+from harness.cosim.csvtable import FlightLogError, Table, read_table
+from harness.cosim.interface import SETPOINT_SIGNALS
+
+# A setpoint CSV needs these; yaw_sp_deg and an `active` 0/1 column are optional.
+SETPOINT_COLUMNS = ("t_s", "x_sp_m", "y_sp_m", "z_sp_m")
 
 
 @dataclass(frozen=True)
@@ -45,15 +51,26 @@ class SetpointSchedule:
 
     def at(self, t_ms: int) -> Setpoint:
         """The held setpoint at t (the inactive null setpoint before the first change point)."""
-        value = NULL_SETPOINT
-        for t, v in zip(self.times_ms, self.values, strict=True):
-            if t > t_ms:
-                break
-            value = v
-        return value
+        # the loop asks at every tick: a binary search keeps that cheap for logs of thousands of changes
+        i = bisect_right(self.times_ms, t_ms)
+        return self.values[i - 1] if i else NULL_SETPOINT
 
 
 NULL_SETPOINT = Setpoint(False, 0.0, 0.0, 0.0, 0.0)
+
+# The controller's setpoint inputs (names from its io table) and the Setpoint field each one carries.
+SETPOINT_FIELD: dict[str, str] = dict(zip(SETPOINT_SIGNALS, (f.name for f in fields(Setpoint)), strict=True))
+
+
+class HeldSetpoint:
+    """The setpoint a backend last applied, for the recorded setpoint columns."""
+
+    def __init__(self) -> None:
+        self.value = NULL_SETPOINT
+
+    def getter(self, column: str) -> Callable[[], float]:
+        name = SETPOINT_FIELD[column]
+        return lambda: float(getattr(self.value, name))
 
 
 def _to_ms(t_s: float) -> int:

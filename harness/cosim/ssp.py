@@ -8,7 +8,8 @@ replace their start values (sp_active = true, setpoint (0, 0, 0.5) m) and the sy
 
 Facts from the SSP 1.0 standard (Modelica Association, 2019): namespaces `ssd`/`ssc`, the
 `application/x-fmu-sharedlibrary` component type, connector kinds and the `Connection` attributes.
-The default connections are DESIGN.md's "same-named output and input are connected" rule.
+The default connections are DESIGN.md's "same-named output and input are connected" rule, over the
+loop signals that harness.cosim.interface derives from the FMUs' io tables.
 """
 
 from __future__ import annotations
@@ -20,16 +21,14 @@ from xml.etree import ElementTree as ET
 
 from fmpy import read_model_description
 
+from harness.cosim.interface import PWM_SIGNALS, STATE_SIGNALS
+
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 
 PLANT = "plant"
 CONTROLLER = "controller"
-
-# Plant outputs the controller reads, and controller outputs the plant reads (DESIGN.md interface tables).
-PLANT_TO_CONTROLLER = ("x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "p", "q", "r", "vbat")
-CONTROLLER_TO_PLANT = ("m1", "m2", "m3", "m4")
 
 
 @dataclass(frozen=True)
@@ -45,8 +44,8 @@ class Connection:
 def default_connections(mapping: dict[str, str] | None = None) -> list[Connection]:
     """The closed loop's connections; `mapping` renames plant variables (our name -> plant's name)."""
     ren = mapping or {}
-    conns = [Connection(PLANT, ren.get(n, n), CONTROLLER, n) for n in PLANT_TO_CONTROLLER]
-    conns += [Connection(CONTROLLER, n, PLANT, ren.get(n, n)) for n in CONTROLLER_TO_PLANT]
+    conns = [Connection(PLANT, ren.get(n, n), CONTROLLER, n) for n in STATE_SIGNALS]
+    conns += [Connection(CONTROLLER, n, PLANT, ren.get(n, n)) for n in PWM_SIGNALS]
     return conns
 
 
@@ -197,7 +196,7 @@ def read_system_ssp(
     if PLANT in components and CONTROLLER in components:
         plant_name, ctrl_name = PLANT, CONTROLLER
     else:
-        ends = {c.end_element for c in connections if c.start_connector in CONTROLLER_TO_PLANT}
+        ends = {c.end_element for c in connections if c.start_connector in PWM_SIGNALS}
         if len(ends) != 1:
             raise ValueError(f"{path}: cannot tell which component is the plant")
         plant_name = ends.pop()

@@ -4,8 +4,9 @@ input are connected by default ... Otherwise it needs a mapping").
 Two forms:
 - a small JSON table: {"plant": {"m1": "pwm_1", ...}, "controller": {"x": "pos_x", ...}}, contract name ->
   the FMU's name; a flat table without the role keys renames plant variables (the layout of
-  tests/fixtures/c_plant/renamed_variables.json); keys starting with "_" are comments;
-- an SSP 1.0 archive (read by harness.ssp): its connections give the renaming, and it also names the FMUs.
+  harness/compliance/fixture_sources/c_plant/renamed_variables.json); keys starting with "_" are comments;
+- an SSP 1.0 archive (read by harness.cosim.ssp): its connections give the renaming, and it also names the
+  FMUs.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ def load_mapping(path: str | Path) -> tuple[dict[str, dict[str, str]], Path | No
     if not path.is_file():
         raise ValueError(f"mapping file not found: {path}")
     if path.suffix.lower() == ".ssp":
-        from harness.ssp import plant_mapping, read_system_ssp
+        from harness.cosim.ssp import plant_mapping, read_system_ssp
 
         plant, controller, connections = read_system_ssp(path)
         return {"plant": plant_mapping(connections), "controller": {}}, plant, controller

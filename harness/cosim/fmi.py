@@ -1,17 +1,7 @@
-"""The co-simulation master: two FMI 2.0 co-simulation FMUs (plant, controller) flown at the firmware's rates.
+"""The FMI backend of the loop: two FMI 2.0 co-simulation FMUs (plant, controller) through fmpy.
 
-Loop order, from DESIGN.md ("The master and the main job") and FIRMWARE_SPEC.md §1: the master ticks at 1 ms,
-the stabilizer period, with time an integer count of milliseconds. At each tick t:
-
-1. the setpoint held at t (zero-order hold of the schedule) is applied to the controller when it changes;
-2. the controller reads the plant's outputs at t and steps over [t, t+h_c);
-3. a sample is recorded when t is a multiple of the record interval: plant outputs at t (before the plant
-   steps from t) and the controller outputs computed from them, i.e. the PWM in force over [t, t+1 ms),
-   which is what the firmware's motor.m1..m4 log shows at t;
-4. the controller's PWM drives the plant, which steps over [t, t+h_p).
-
-Each FMU steps only at multiples of its own communication step (default 1 ms). The run ends with a sample at
-t = T: the controller steps once more at T (so its PWM at T is known) and the plant is not stepped past T.
+The tick schedule is harness.cosim.loop's; this module loads and checks the FMUs, moves the loop's values
+between them and turns FMI error statuses into a clean stop.
 
 Per tick only the loop's signals cross the FMI boundary (13 plant outputs, 4 PWM values), through fmpy's raw
 ctypes functions with value-reference and value arrays allocated once (FMI_NOTES.md, "Cost per call"). Extra
@@ -42,9 +32,10 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
-from harness.interface import (
+from harness.cosim.interface import (
     PWM_SIGNALS,
     SETPOINT_REALS,
+    SETPOINT_SIGNALS,
     STATE_SIGNALS,
     FmuInfo,
     InterfaceError,
@@ -52,24 +43,16 @@ from harness.interface import (
     check_interface,
     check_parameter,
     read_fmu_info,
+    signal_unit,
 )
-from harness.progress import Progress
-from harness.recorder import FlightResult, Recorder
-from harness.setpoints import NULL_SETPOINT, SetpointSchedule
+from harness.cosim.loop import fly
+from harness.cosim.recorder import FlightResult, Recorder
+from harness.cosim.setpoints import HeldSetpoint, Setpoint, SetpointSchedule
 
 STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 
-# Divergence limits: no Crazyflie flies upside down under the stock PID (tilt is clamped to 20 deg,
-# FIRMWARE_SPEC.md §4), and none is faster than 20 m/s (the stock PID limits speed to 1.1 m/s).
-MAX_TILT_RAD = math.pi / 2
-MAX_SPEED = 20.0  # m/s
-
-DEFAULT_RECORD = (
-    *("sp_active", "x_sp", "y_sp", "z_sp", "yaw_sp"),
-    *STATE_SIGNALS,
-    *PWM_SIGNALS,
-)
+DEFAULT_RECORD = (*SETPOINT_SIGNALS, *STATE_SIGNALS, *PWM_SIGNALS)
 OPTIONAL_RECORD = ("omega1", "omega2", "omega3", "omega4", "cmd_thrust")
 
 
@@ -313,7 +296,7 @@ class Master:
         """Each recorded column -> (column, source, variable); source: 'setpoint', 'plant', 'controller'."""
         out = []
         for name in names:
-            if name in ("sp_active", *SETPOINT_REALS):
+            if name in SETPOINT_SIGNALS:
                 out.append((name, "setpoint", None))
                 continue
             role, _, bare = name.rpartition(".")
@@ -356,7 +339,7 @@ class Master:
         units = {"t_s": "s"}
         for name, source, var in resolved:
             if source == "setpoint":
-                units[name] = "1" if name == "sp_active" else ("rad" if name == "yaw_sp" else "m")
+                units[name] = signal_unit(name) or "1"
             else:
                 units[name] = var.unit or ("counts" if var.type == "Integer" else "1")
         recorder = Recorder(["t_s", *[r[0] for r in resolved]], units, out)
@@ -379,9 +362,11 @@ class Master:
             stop_time = (duration_ms + max(self.ctrl_step_ms, self.plant_step_ms)) / 1000.0
             plant.setup(self.plant_params, stop_time)
             ctrl.setup(self.ctrl_params, stop_time)
-            status, message, t_ms = self._loop(
-                plant, ctrl, setpoints, duration_ms, resolved, recorder, record_interval_ms, progress, label,
-                on_progress,
+            backend = FmiBackend(self, plant, ctrl, resolved)
+            status, message, t_ms = fly(
+                backend, setpoints, duration_ms, recorder, record_interval_ms=record_interval_ms,
+                controller_step_ms=self.ctrl_step_ms, plant_step_ms=self.plant_step_ms, progress=progress,
+                label=label, on_progress=on_progress,
             )  # fmt: skip
         except FmuStopError as exc:
             status, message = "fmu-error", str(exc)
@@ -390,148 +375,103 @@ class Master:
                 slave.close()
         return recorder.finish(status, message, t_ms / 1000.0, time.perf_counter() - wall0, meta)
 
-    def _loop(
-        self, plant, ctrl, setpoints, duration_ms, resolved, recorder, interval, progress, label, on_progress
-    ):
-        pn, cn = self.plant_names, self.ctrl_names
-        pv, cv = self.plant_info.variables, self.ctrl_info.variables
-        state_tr, state_at = _transfers(plant, ctrl, [(pv[pn[s]], cv[cn[s]]) for s in STATE_SIGNALS])
-        pwm_tr, pwm_at = _transfers(ctrl, plant, [(cv[cn[s]], pv[pn[s]]) for s in PWM_SIGNALS])
 
-        def reader(where: dict, var_name: str) -> tuple[Any, int]:
-            transfer, i = where[var_name]
-            return transfer.src_buf, i
+class FmiBackend:
+    """The loop's calls (harness.cosim.loop.Backend) on two set-up FMUs, with every buffer allocated once."""
 
-        roll_buf, roll_i = reader(state_at, pn["roll"])
-        pitch_buf, pitch_i = reader(state_at, pn["pitch"])
-        (vx_buf, vx_i), (vy_buf, vy_i), (vz_buf, vz_i) = [reader(state_at, pn[s]) for s in ("vx", "vy", "vz")]
-        tilt_max, speed2_max = MAX_TILT_RAD, MAX_SPEED * MAX_SPEED
+    stop_errors = (FmuStopError,)
+
+    def __init__(
+        self, master: Master, plant: _Slave, ctrl: _Slave, resolved: list[tuple[str, str, Variable | None]]
+    ) -> None:
+        pn, cn = master.plant_names, master.ctrl_names
+        pv, cv = master.plant_info.variables, master.ctrl_info.variables
+        self.plant, self.ctrl = plant, ctrl
+        self.state_tr, state_at = _transfers(plant, ctrl, [(pv[pn[s]], cv[cn[s]]) for s in STATE_SIGNALS])
+        self.pwm_tr, pwm_at = _transfers(ctrl, plant, [(cv[cn[s]], pv[pn[s]]) for s in PWM_SIGNALS])
+        self.check_at = [_buffer(state_at, pn[s]) for s in ("roll", "pitch", "vx", "vy", "vz")]
 
         # Setpoint inputs: one Boolean and four Reals, set only when the held value changes.
-        sp_bool_vr = (ctypes.c_uint * 1)(cv[cn["sp_active"]].vr)
-        sp_bool = (ctypes.c_int * 1)()
+        self.sp_bool_vr = (ctypes.c_uint * 1)(cv[cn["sp_active"]].vr)
+        self.sp_bool = (ctypes.c_int * 1)()
         sp_real_vars = [cv[cn[s]] for s in SETPOINT_REALS]
         sp_real_type = sp_real_vars[0].type
-        sp_real_vr = (ctypes.c_uint * 4)(*[v.vr for v in sp_real_vars])
-        sp_real = (_CTYPE[sp_real_type] * 4)()
+        self.sp_real_vr = (ctypes.c_uint * 4)(*[v.vr for v in sp_real_vars])
+        self.sp_real = (_CTYPE[sp_real_type] * 4)()
+        self.set_bool, self.set_real = ctrl.set["Boolean"], ctrl.set[sp_real_type]
+        self.held = HeldSetpoint()
 
         # Record sources: values already transferred this tick are read from the buffers; others in one
         # get per (FMU, type) on record ticks only.
-        extras: dict[tuple[str, str], list[Variable]] = {}
-        getters: list[Callable[[], float]] = []
-        held = [NULL_SETPOINT]
-        for name, source, var in resolved:
+        self.getters: list[Callable[[], float]] = []
+        extras: dict[tuple[str, str], list[tuple[int, Variable]]] = {}
+        for k, (name, source, var) in enumerate(resolved):
             if source == "setpoint":
-                attr = {"sp_active": "active", "x_sp": "x", "y_sp": "y", "z_sp": "z", "yaw_sp": "yaw"}[name]
-                getters.append(lambda a=attr: float(getattr(held[0], a)))
-            elif source == "plant" and var.name in state_at:
-                buf, i = reader(state_at, var.name)
-                getters.append(lambda b=buf, i=i: float(b[i]))
-            elif source == "controller" and var.name in pwm_at:
-                buf, i = reader(pwm_at, var.name)
-                getters.append(lambda b=buf, i=i: float(b[i]))
+                self.getters.append(self.held.getter(name))
+                continue
+            at = state_at if source == "plant" else pwm_at
+            if var.name in at:
+                buf, i = _buffer(at, var.name)
+                self.getters.append(lambda b=buf, i=i: float(b[i]))
             else:
-                key = (source, var.type)
-                extras.setdefault(key, []).append(var)
-                getters.append(None)
-        extra_reads = []
-        for (source, vtype), variables in extras.items():
+                extras.setdefault((source, var.type), []).append((k, var))
+                self.getters.append(None)
+        self.extra_reads = []
+        for (source, vtype), items in extras.items():
             slave = plant if source == "plant" else ctrl
-            n = len(variables)
-            vr = (ctypes.c_uint * n)(*[v.vr for v in variables])
+            n = len(items)
+            vr = (ctypes.c_uint * n)(*[v.vr for _, v in items])
             buf = (_CTYPE[vtype] * n)()
-            extra_reads.append((slave, vtype, vr, buf, n))
-            it = iter(range(n))
-            for k, g in enumerate(getters):
-                if g is None and resolved[k][1] == source and resolved[k][2].type == vtype:
-                    i = next(it)
-                    getters[k] = lambda b=buf, i=i: float(b[i])
+            self.extra_reads.append((slave, slave.get[vtype], vtype, vr, buf, n))
+            for i, (k, _) in enumerate(items):
+                self.getters[k] = lambda b=buf, i=i: float(b[i])
+        hc, hp = master.ctrl_step_ms / 1000.0, master.plant_step_ms / 1000.0
+        c_do, p_do, cc, pc = ctrl.do_step_fn, plant.do_step_fn, ctrl.c, plant.c
 
-        times = setpoints.times_ms
-        values = setpoints.values
-        next_change = 0
-        c_step, p_step = self.ctrl_step_ms, self.plant_step_ms
-        hc, hp = c_step / 1000.0, p_step / 1000.0
-        c_do, p_do = ctrl.do_step_fn, plant.do_step_fn
-        cc, pc = ctrl.c, plant.c
-        set_bool, set_real = ctrl.set["Boolean"], ctrl.set[sp_real_type]
-        meter = Progress(duration_ms, label, progress)
-        t_ms = 0
-        try:
-            for t_ms in range(duration_ms + 1):
-                # t = 0 always sets the held value: without a setpoint there the controller must get the
-                # null setpoint, not its own start values (which fly to 0.5 m).
-                if t_ms == 0 or (next_change < len(times) and times[next_change] <= t_ms):
-                    sp = NULL_SETPOINT
-                    while next_change < len(times) and times[next_change] <= t_ms:
-                        sp = values[next_change]
-                        next_change += 1
-                    held[0] = sp
-                    sp_bool[0] = 1 if sp.active else 0
-                    sp_real[0], sp_real[1], sp_real[2], sp_real[3] = sp.x, sp.y, sp.z, sp.yaw
-                    ctrl.check(set_bool(cc, sp_bool_vr, 1, sp_bool), "fmi2SetBoolean", t_ms)
-                    ctrl.check(set_real(cc, sp_real_vr, 4, sp_real), "fmi2SetReal", t_ms)
-                ctrl_tick = t_ms % c_step == 0
-                record_tick = t_ms % interval == 0
-                if ctrl_tick or record_tick:
-                    for tr in state_tr:
-                        tr.run(t_ms)
-                    roll, pitch = roll_buf[roll_i], pitch_buf[pitch_i]
-                    vx, vy, vz = vx_buf[vx_i], vy_buf[vy_i], vz_buf[vz_i]
-                    # NaN fails every comparison, so a NaN state is caught here as well
-                    if not (
-                        -tilt_max <= roll <= tilt_max
-                        and -tilt_max < pitch < tilt_max
-                        and vx * vx + vy * vy + vz * vz <= speed2_max
-                    ):
-                        cause = _divergence(roll, pitch, vx, vy, vz)
-                        if record_tick:
-                            self._record(recorder, t_ms, getters, extra_reads, t_ms)
-                        return "diverged", f"vehicle diverged at t = {t_ms / 1000:.3f} s: {cause}", t_ms
-                if ctrl_tick:
-                    status = c_do(cc, t_ms / 1000.0, hc, 1)
-                    if status > 1:
-                        ctrl.check(status, "fmi2DoStep", t_ms)
-                if record_tick:
-                    for tr in pwm_tr:
-                        tr.read(t_ms)
-                    self._record(recorder, t_ms, getters, extra_reads, t_ms)
-                if t_ms == duration_ms:
-                    break
-                if t_ms % p_step == 0:
-                    for tr in pwm_tr:
-                        tr.run(t_ms)
-                    status = p_do(pc, t_ms / 1000.0, hp, 1)
-                    if status > 1:
-                        plant.check(status, "fmi2DoStep", t_ms)
-                if t_ms % 1000 == 0:
-                    meter.update(t_ms)
-                    if on_progress is not None:
-                        on_progress(t_ms)
-        except FmuStopError as exc:
-            return "fmu-error", str(exc), t_ms
-        except KeyboardInterrupt:
-            return "interrupted", f"interrupted by the user at t = {t_ms / 1000:.3f} s", t_ms
-        finally:
-            meter.done()
-        return "ok", "", t_ms
+        # The per-tick calls are closures over locals: this loop runs 230 000 times per validation flight.
+        def step_controller(t_ms: int) -> None:
+            status = c_do(cc, t_ms / 1000.0, hc, 1)
+            if status > 1:
+                ctrl.check(status, "fmi2DoStep", t_ms)
+
+        def step_plant(t_ms: int) -> None:
+            for tr in self.pwm_tr:
+                tr.run(t_ms)
+            status = p_do(pc, t_ms / 1000.0, hp, 1)
+            if status > 1:
+                plant.check(status, "fmi2DoStep", t_ms)
+
+        state_tr = self.state_tr
+        (rb, ri), (pb, pi), (xb, xi), (yb, yi), (zb, zi) = self.check_at
+
+        def read_plant(t_ms: int) -> tuple[float, float, float, float, float]:
+            for tr in state_tr:
+                tr.run(t_ms)
+            return rb[ri], pb[pi], xb[xi], yb[yi], zb[zi]
+
+        self.step_controller, self.step_plant, self.read_plant = step_controller, step_plant, read_plant
+
+    def apply_setpoint(self, sp: Setpoint, t_ms: int) -> None:
+        self.held.value = sp
+        ctrl, cc = self.ctrl, self.ctrl.c
+        self.sp_bool[0] = 1 if sp.active else 0
+        self.sp_real[0], self.sp_real[1], self.sp_real[2], self.sp_real[3] = sp.x, sp.y, sp.z, sp.yaw
+        ctrl.check(self.set_bool(cc, self.sp_bool_vr, 1, self.sp_bool), "fmi2SetBoolean", t_ms)
+        ctrl.check(self.set_real(cc, self.sp_real_vr, 4, self.sp_real), "fmi2SetReal", t_ms)
+
+    def sample(self, t_ms: int) -> tuple[float, ...]:
+        for tr in self.pwm_tr:
+            tr.read(t_ms)
+        for slave, get, vtype, vr, buf, n in self.extra_reads:
+            slave.check(get(slave.c, vr, n, buf), f"fmi2Get{vtype}", t_ms)
+        return tuple(g() for g in self.getters)
 
     @staticmethod
-    def _record(recorder: Recorder, t_ms: int, getters, extra_reads, t_check: int) -> None:
-        for slave, vtype, vr, buf, n in extra_reads:
-            slave.check(slave.get[vtype](slave.c, vr, n, buf), "get", t_check)
-        recorder.append((t_ms / 1000.0, *[g() for g in getters]))
+    def stop_message(exc: BaseException, t_ms: int) -> tuple[str, str]:
+        return "fmu-error", str(exc)
 
 
-def _divergence(roll: float, pitch: float, vx: float, vy: float, vz: float) -> str:
-    """Why the vehicle state is beyond any Crazyflie's (called once the fast check in the loop failed)."""
-    if math.isnan(roll) or math.isnan(pitch):
-        return "attitude is NaN"
-    if not (abs(roll) <= MAX_TILT_RAD and abs(pitch) < MAX_TILT_RAD):
-        return (
-            f"attitude past 90 deg (roll {math.degrees(roll):.1f} deg, pitch {math.degrees(pitch):.1f} deg)"
-        )
-    speed2 = vx * vx + vy * vy + vz * vz
-    if math.isnan(speed2):
-        return "velocity is NaN"
-    return f"speed {math.sqrt(speed2):.1f} m/s exceeds {MAX_SPEED:g} m/s"
+def _buffer(where: dict, var_name: str) -> tuple[Any, int]:
+    """Where a transferred variable's value sits after its transfer: (buffer, index)."""
+    transfer, i = where[var_name]
+    return transfer.src_buf, i
