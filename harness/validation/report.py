@@ -1,19 +1,20 @@
 """Figures and report.md of the validation run, mirroring the paper's: isolated step responses of x, y, z and
 yaw, roll and pitch during the y and x steps, motor 1 PWM over the whole flight, and a 3-D view of the path.
 
-Windows (s) follow the flight's schedule (data/README.md): the x step at 10 s, y at 30 s, z at 50 s, yaw at
-150 s, each shown from 3 s before the step to 10 s after its return to hover.
+Windows (s) follow the flight's schedule (harness/data/README.md): the x step at 10 s, y at 30 s, z at 50 s,
+yaw at 150 s, each shown from 3 s before the step to 10 s after its return to hover.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from harness.flightlog import Table
-from harness.recorder import FlightResult, read_result
+from harness.cosim.csvtable import Table
+from harness.cosim.recorder import FlightResult, read_result
+from harness.validation.metrics import ValidationMetrics
+from harness.validation.tables import render
 
 STEP_WINDOWS = {"x": (7.0, 30.0), "y": (27.0, 50.0), "z": (47.0, 70.0), "yaw": (147.0, 170.0)}
 _COLOURS = {
@@ -117,61 +118,34 @@ def make_figures(results: dict[str, FlightResult], log: Table, out_dir: Path) ->
     return figures
 
 
-def markdown_table(metrics: dict[str, Any]) -> str:
-    from harness.validation import TABLE3, TABLE3_SCRIPT
-
-    head = "| configuration | x cm | y cm | z cm | roll ° | pitch ° | yaw ° | m1 | m2 | m3 | m4 | wall s |"
-    rows = [head, "|" + "---|" * 12]
-    ang = ("x_cm", "y_cm", "z_cm", "roll_deg", "pitch_deg", "yaw_deg")
-    rows.append(
-        "| Table 3 (paper, printed) | " + " | ".join(f"{TABLE3[k]:.2f}" for k in ang) + " | | | | | |"
-    )
-    rows.append(
-        "| Table 3 (paper's script) | " + " | ".join(f"{TABLE3_SCRIPT[k]:g}" for k in ang) + " | | | | | |"
-    )
-    notes = []
-    for name, entry in metrics["configurations"].items():
-        r = entry["rmse"]
-        if r is None:
-            rows.append(
-                f"| {name} | {entry['status']} (see below) |" + " |" * 9 + f" {entry['wall_s']:.1f} |"
-            )
-            notes.append(f"- **{name}** did not finish: {entry.get('message', '')}.")
-            continue
-        cells = [f"{r[k]:.4f}" for k in ang] + [f"{r[f'm{i}_pwm']:.0f}" for i in range(1, 5)]
-        rows.append(f"| {name} | " + " | ".join(cells) + f" | {entry['wall_s']:.1f} |")
-    return "\n".join(rows + ([""] + notes if notes else []))
-
-
-def write_report(metrics: dict[str, Any], csvs: dict[str, Path], log: Table, out_dir: Path) -> Path:
+def write_report(metrics: ValidationMetrics, csvs: dict[str, Path], log: Table, out_dir: Path) -> Path:
     """Figures plus report.md in out_dir."""
     out_dir = Path(out_dir)
     results = {n: read_result(p) for n, p in csvs.items() if Path(p).exists()}
     figures = make_figures(results, log, out_dir)
-    proto = metrics["protocol"]
     lines = [
         "# Validation: the paper's 230 s flight",
         "",
-        f"Flight log: `data/{proto['log']}` (lukejrichardson/CrazyflieSimulation, see data/README.md). "
+        f"Flight log: `{metrics.log}` (lukejrichardson/CrazyflieSimulation, see harness/data/README.md). "
         "Logged setpoints at 100 Hz, zero-order held; start at (0, 0, 0.5) m, level and at rest, controller "
         "as it boots; "
-        f"samples {proto['samples']}; RMSE against the logged pose (pitch right-handed, yaw error wrapped to "
+        f"samples {metrics.samples}; RMSE against the logged pose (pitch right-handed, yaw error wrapped to "
         "±180°) and the logged motor PWM. Path: "
-        f"{'both FMUs through the fmpy master' if proto['path'] == 'fmu' else 'in-process models (no FMI)'}.",
+        f"{'both FMUs through the fmpy master' if metrics.path == 'fmu' else 'in-process models (no FMI)'}.",
         "",
         "## RMSE (cm, deg, PWM counts)",
         "",
-        markdown_table(metrics),
+        render(metrics, markdown=True),
         "",
-        f"Wall time of the whole run: {metrics['wall_s_total']:.1f} s.",
+        f"Wall time of the whole run: {metrics.wall_s_total:.1f} s.",
         "",
         "## Configurations",
         "",
     ]
-    for name, entry in metrics["configurations"].items():
-        plant = ", ".join(f"{k} = {v}" for k, v in entry["plant"].items())
+    for name, entry in metrics.configurations.items():
+        plant = ", ".join(f"{k} = {v}" for k, v in entry.plant.items())
         lines.append(
-            f"- **{name}**: {entry['description']}. Controller release `{entry['controller']['release']}`; "
+            f"- **{name}**: {entry.description}. Controller release `{entry.release}`; "
             f"plant parameters that differ from the FMU's defaults: {plant}."
         )
     lines += ["", "## Figures", ""]

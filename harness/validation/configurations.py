@@ -1,0 +1,88 @@
+"""The validation configurations: each a controller release and a plant preset (DESIGN.md "Plant presets").
+
+- paper: seed-simulink + paper-simulink, the model state that printed Table 3 (SEED_SIMULINK.md §7);
+- firmware-2023.11: the release that most likely flew (harness/data/README.md) + paper-text (the paper's
+  text);
+- firmware-2026.08: the current release + paper-text;
+- best: 2023.11 + best (the plant's identified motor lag and its best battery model; every value that differs
+  from the paper's is sourced in crazyflie_plant/params.py, none is tuned on this flight).
+
+The protocol's initial pose is here too: the plant starts at (0, 0, 0.5) m, level and at rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+INITIAL_POSE = {"x0": 0.0, "y0": 0.0, "z0": 0.5}
+
+
+@dataclass(frozen=True)
+class Configuration:
+    name: str
+    release: str
+    preset: str
+    description: str
+    plant_overrides: dict[str, Any] = field(default_factory=dict)
+
+    def plant_params(self) -> dict[str, Any]:
+        return {"preset": self.preset, **INITIAL_POSE, **self.plant_overrides}
+
+
+CONFIGURATIONS: dict[str, Configuration] = {
+    c.name: c
+    for c in (
+        Configuration(
+            "paper",
+            "seed-simulink",
+            "paper-simulink",
+            "the paper's Simulink model as it printed Table 3: double-exponential battery, V/3.7, "
+            "no motor dynamics",
+        ),
+        Configuration(
+            "firmware-2023.11",
+            "2023.11",
+            "paper-text",
+            "the release that most likely flew, paper's text plant",
+        ),
+        Configuration(
+            "firmware-2026.08", "2026.08", "paper-text", "the current firmware release, paper's text plant"
+        ),
+        # best: the identified 51 ms rotor lag and the rotor inertia it implies (crazyflie_plant.params,
+        # rotor_inertia_from_lag). Without that inertia's reaction torque the lagged plant flips under the
+        # 2023.11 controller at the 130 s x+y+z step (docs/investigations/best_motor_lag.md); that finding
+        # stays runnable as "best-no-rotor-inertia".
+        Configuration(
+            "best",
+            "2023.11",
+            "best",
+            "2023.11 firmware with the project's best plant: identified 51 ms rotor lag, the rotor inertia "
+            "it implies, rotor stopped at PWM 0",
+        ),
+        Configuration(
+            "best-no-rotor-inertia",
+            "2023.11",
+            "best",
+            "the best plant without the rotor inertia's reaction torque (diverges at 130 s)",
+            {"j_rotor": 0.0},
+        ),
+    )
+}
+# Run by `cfsim validate` without --config; the others are selected by name.
+DEFAULT_CONFIGURATIONS = ("paper", "firmware-2023.11", "firmware-2026.08", "best")
+
+
+def plant_differences(config: Configuration) -> dict[str, Any]:
+    """A configuration's plant parameters that differ from the FMU's defaults (preset 'best', at origin)."""
+    out: dict[str, Any] = {"preset": config.preset}
+    try:
+        from crazyflie_plant.params import FIELD_NAMES, params_for_preset
+    except ImportError:
+        return {**out, **INITIAL_POSE, **config.plant_overrides}
+    default = params_for_preset("best")
+    chosen = params_for_preset(config.preset, **INITIAL_POSE, **config.plant_overrides)
+    for name in FIELD_NAMES:
+        if getattr(chosen, name) != getattr(default, name):
+            out[name] = getattr(chosen, name)
+    return out
