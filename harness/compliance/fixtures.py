@@ -1,9 +1,10 @@
 """Builds the FMUs the compliance gate swaps in: the C fixture plant and its renamed variant.
 
-The C source and the hand-written model description live in tests/fixtures/c_plant/. No binary is
-committed: the FMU is compiled here with gcc against the FMI 2.0 headers that fmpy ships (fmpy/c-code).
-The renamed variant is the same C code with the variable names of tests/fixtures/c_plant/
-renamed_variables.json; value references do not change, so only the model description differs.
+The C source and the hand-written model description are package data in fixture_sources/c_plant/. No
+binary is committed: the FMU is compiled here with gcc against the FMI 2.0 headers that fmpy ships
+(fmpy/c-code). The renamed variant is the same C code with the variable names of
+fixture_sources/c_plant/renamed_variables.json; value references do not change, so only the model
+description differs.
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ from pathlib import Path
 
 import fmpy
 
-REPO = Path(__file__).resolve().parents[1]
-C_PLANT_DIR = REPO / "tests" / "fixtures" / "c_plant"
+from harness.resources import fixture_source
+
+C_PLANT_DIR = fixture_source("c_plant")
 MODEL_ID = "CFixturePlant"
 RENAMED_ID = "CFixturePlantRenamed"
 
@@ -44,7 +46,7 @@ def build_c_plant(dest: Path | str, renamed: bool = False) -> Path:
     """Compile the C fixture plant into dest/CFixturePlant.fmu (or CFixturePlantRenamed.fmu)."""
     if not (C_PLANT_DIR / "sources" / "c_plant.c").is_file():
         raise ValueError(
-            f"C fixture sources not found under {C_PLANT_DIR} (run from a clone of the repository)"
+            f"C fixture sources not found under {C_PLANT_DIR} (the package is installed without its data)"
         )
     gcc = shutil.which("gcc") or shutil.which("cc")
     if gcc is None:
@@ -68,11 +70,11 @@ def build_c_plant(dest: Path | str, renamed: bool = False) -> Path:
     return fmu
 
 
-PY_FIXTURES_DIR = REPO / "tests" / "fixtures" / "py_fixtures"
+PY_FIXTURES_DIR = fixture_source("py_fixtures")
 
 
 def build_py_fixture(script: str, dest: Path | str) -> Path:
-    """Build one pythonfmu fixture (tests/fixtures/py_fixtures/<script>) with the project's XML fixes."""
+    """Build one pythonfmu fixture (fixture_sources/py_fixtures/<script>) with the project's XML fixes."""
     import importlib.util
     import sys
 

@@ -1,15 +1,15 @@
 """`cfsim check`: the FMI compliance and interoperability gate of the two FMUs (issue 2 of the tracker).
 
 Groups of checks, each in its own module:
-- static (harness.compliance_static): fmpy's validator, units, dependencies="", no continuous
+- static (harness.compliance.static): fmpy's validator, units, dependencies="", no continuous
   Integer/Boolean, DefaultExperiment, no Python module shipped by both FMUs;
-- sequence (harness.compliance_sequence): the FMI 2.0 calling sequence 20 times, fmi2Reset, two instances,
+- sequence (harness.compliance.sequence): the FMI 2.0 calling sequence 20 times, fmi2Reset, two instances,
   FMU state get/set and serialize/deserialize, per FMU in a child process;
-- misuse (harness.compliance_misuse): every misuse case in a child process, with the status returned;
-- libcosim, ssp, swap (harness.compliance_system): the closed loop in libcosim against our fmpy master,
+- misuse (harness.compliance.misuse): every misuse case in a child process, with the status returned;
+- libcosim, ssp, swap (harness.compliance.system): the closed loop in libcosim against our fmpy master,
   dist/CrazyflieSystem.ssp in fmpy.ssp and libcosim, the C fixture plant, its renamed variant, and a
   controller missing an input;
-- host (harness.compliance_host): both FMUs in a C importer with the LD_PRELOAD recipe of docs/FMI_USAGE.md.
+- host (harness.compliance.host): both FMUs in a C importer with the LD_PRELOAD recipe of docs/FMI_USAGE.md.
 
 Exit status 0 when every check passes, 1 when one fails, 2 when the gate cannot run (message says why).
 A Markdown report with every check and its evidence goes to results/compliance/report.md.
@@ -24,9 +24,9 @@ import sys
 import time
 from pathlib import Path
 
-from harness.compliance_static import CheckResult
+from harness.compliance.result import CheckResult
+from harness.resources import fmu_cache_dir
 
-REPO = Path(__file__).resolve().parents[1]
 GROUPS = ("static", "sequence", "misuse", "libcosim", "ssp", "swap", "host")
 
 
@@ -39,12 +39,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         help="controller FMU (default: dist/CrazyflieController.fmu, built if stale)",
     )
-    parser.add_argument("--dist", type=Path, default=REPO / "dist", help="build directory (default: dist/)")
+    parser.add_argument(
+        "--dist",
+        type=Path,
+        help="directory of the FMUs and CrazyflieSystem.ssp, built there if missing or stale "
+        "(default: the cache directory, see harness.resources)",
+    )
     parser.add_argument(
         "--report",
         type=Path,
-        default=REPO / "results" / "compliance" / "report.md",
-        help="Markdown report path",
+        default=Path("results") / "compliance" / "report.md",
+        help="Markdown report path (default: results/compliance/report.md under the working directory)",
     )
     parser.add_argument("--only", action="append", choices=GROUPS, help="run only these groups (repeatable)")
     parser.add_argument(
@@ -55,10 +60,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _sequence_in_child(fmu: Path) -> list[CheckResult]:
     """Run the calling-sequence checks in a child process, so a crash of the FMU is a finding."""
     code = (
-        "import json, sys; from harness.compliance_sequence import sequence_checks; "
+        "import json, sys; from harness.compliance.sequence import sequence_checks; "
         "print(json.dumps([r.__dict__ for r in sequence_checks(sys.argv[1])]))"
     )
-    proc = subprocess.run([sys.executable, "-c", code, str(fmu)], capture_output=True, text=True, cwd=REPO)
+    proc = subprocess.run([sys.executable, "-c", code, str(fmu)], capture_output=True, text=True)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("[")]
     if proc.returncode != 0 or not lines:
         why = (
@@ -70,27 +75,30 @@ def _sequence_in_child(fmu: Path) -> list[CheckResult]:
     return [CheckResult(**d) for d in json.loads(lines[-1])]
 
 
-def _resolve(args: argparse.Namespace) -> tuple[Path, Path]:
+def _resolve(args: argparse.Namespace) -> tuple[Path, Path, Path]:
+    """The plant, the controller and the SSP of the two; what is not given is built into the build folder."""
+    dist = args.dist or fmu_cache_dir()
     if args.plant and args.controller:
         plant, controller = args.plant.resolve(), args.controller.resolve()
     else:
         from harness.fmu_build import ensure_built
 
-        built = ensure_built(args.dist)
+        built = ensure_built(dist)
         plant = (args.plant or built["CrazyfliePlant"]).resolve()
         controller = (args.controller or built["CrazyflieController"]).resolve()
     for fmu in (plant, controller):
         if not fmu.is_file():
             raise ValueError(f"FMU not found: {fmu}")
-    return plant, controller
+    # ssp_checks writes the system file of the two FMUs when it is missing or holds other FMUs
+    return plant, controller, (dist / "CrazyflieSystem.ssp").resolve()
 
 
 def run_checks(
     plant: Path, controller: Path, ssp: Path, groups=GROUPS
 ) -> tuple[list[tuple[str, CheckResult]], dict]:
-    from harness import compliance_system as system
-    from harness.compliance_misuse import misuse_checks
-    from harness.compliance_static import static_checks
+    from harness.compliance import system
+    from harness.compliance.misuse import misuse_checks
+    from harness.compliance.static import static_checks
 
     results: list[tuple[str, CheckResult]] = []
     figures: dict = {}
@@ -114,7 +122,7 @@ def run_checks(
         elif group == "swap":
             add(group, system.swap_checks(controller))
         elif group == "host":
-            from harness.compliance_host import host_checks
+            from harness.compliance.host import host_checks
 
             add(group, host_checks([plant, controller]))
         figures.setdefault("seconds", {})[group] = round(time.perf_counter() - t0, 1)
@@ -156,8 +164,7 @@ def write_report(path: Path, plant: Path, controller: Path, results, figures) ->
 def main(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
-        plant, controller = _resolve(args)
-        ssp = (args.dist / "CrazyflieSystem.ssp").resolve()
+        plant, controller, ssp = _resolve(args)
         results, figures = run_checks(plant, controller, ssp, tuple(args.only or GROUPS))
     except ValueError as exc:
         print(f"cfsim check: {exc}", file=sys.stderr)

@@ -1,4 +1,4 @@
-"""The FMUs in a host that is not Python: a minimal C importer (tests/fixtures/c_host/fmi2_host.c).
+"""The FMUs in a host that is not Python: a minimal C importer (fixture_sources/c_host/fmi2_host.c).
 
 FMI tools written in C or C++ load a pythonfmu FMU only when libpython is preloaded (FMI_NOTES.md,
 PythonFMU issue 202): the wrapper leaves Python's symbols undefined. The embedded interpreter then needs
@@ -21,10 +21,10 @@ from pathlib import Path
 import fmpy
 from fmpy import extract, read_model_description
 
-from harness.compliance_static import CheckResult
+from harness.compliance.result import CheckResult
+from harness.resources import fixture_source
 
-REPO = Path(__file__).resolve().parents[1]
-HOST_SRC = REPO / "tests" / "fixtures" / "c_host" / "fmi2_host.c"
+HOST_SRC = fixture_source("c_host") / "fmi2_host.c"
 STEPS = 1000
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from harness.ssp import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER
+from harness.cosim.interface import PWM_SIGNALS, STATE_SIGNALS
 
 RECORDED = ("x", "y", "z", "roll", "pitch", "yaw", "vbat")
 
@@ -121,8 +121,8 @@ def run_loop(
     ren = mapping or {}
     plant = Unit(Path(plant_fmu), "plant")
     ctrl = Unit(Path(controller_fmu), "controller")
-    p_out = [ren.get(n, n) for n in PLANT_TO_CONTROLLER]
-    p_in = [ren.get(n, n) for n in CONTROLLER_TO_PLANT]
+    p_out = [ren.get(n, n) for n in STATE_SIGNALS]
+    p_in = [ren.get(n, n) for n in PWM_SIGNALS]
     rec = [ren.get(n, n) for n in RECORDED]
     n_steps = int(round(stop_time / step))
     changes = {int(round(t / step)): values for t, values in (schedule or [])}
@@ -130,31 +130,31 @@ def run_loop(
     try:
         plant.start(plant_start)
         ctrl.start(controller_start)
-        pwm = ctrl.get(list(CONTROLLER_TO_PLANT))
+        pwm = ctrl.get(list(PWM_SIGNALS))
         rows.append([0.0, *plant.get(rec), *pwm])
         for k in range(n_steps):
             t = k * step
             if k in changes:
                 ctrl.set(list(changes[k]), list(changes[k].values()))
             if zero_start_connections and k == 0:
-                ctrl.set(list(PLANT_TO_CONTROLLER), [0.0] * len(p_out))
+                ctrl.set(list(STATE_SIGNALS), [0.0] * len(p_out))
                 pwm = [0] * len(p_in)
             else:
-                ctrl.set(list(PLANT_TO_CONTROLLER), plant.get(p_out))
+                ctrl.set(list(STATE_SIGNALS), plant.get(p_out))
             if order == "jacobi":
                 plant.set(p_in, pwm)
             ctrl.slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
             if order == "gauss-seidel":
-                pwm = ctrl.get(list(CONTROLLER_TO_PLANT))
+                pwm = ctrl.get(list(PWM_SIGNALS))
                 plant.set(p_in, pwm)
             plant.slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
             if order == "jacobi":
-                pwm = ctrl.get(list(CONTROLLER_TO_PLANT))
+                pwm = ctrl.get(list(PWM_SIGNALS))
             if (k + 1) % record_every == 0:
                 rows.append([(k + 1) * step, *plant.get(rec), *pwm])
     finally:
         plant.close()
         ctrl.close()
     data = np.array(rows, dtype=float)
-    names = ("time", *RECORDED, *CONTROLLER_TO_PLANT)
+    names = ("time", *RECORDED, *PWM_SIGNALS)
     return {n: data[:, i] for i, n in enumerate(names)}

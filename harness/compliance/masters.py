@@ -1,7 +1,7 @@
 """Runs of the closed loop in masters that are not ours: libcosim (libcosimpy) and fmpy.ssp.
 
 Both step the FMUs in parallel (Jacobi). Their results are compared with the fmpy loops of
-harness.compliance_loop: libcosim must equal the fmpy Jacobi loop to round-off, and differ from the
+harness.compliance.loop: libcosim must equal the fmpy Jacobi loop to round-off, and differ from the
 Gauss-Seidel loop (the project master's order) by no more than the one-step-delay bound of `delay_bound`.
 
 The bound. Let L be the loop transfer of the Gauss-Seidel loop and d = exp(-s h) the extra delay of the
@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.compliance_loop import RECORDED
-from harness.ssp import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER
+from harness.compliance.loop import RECORDED
+from harness.cosim.interface import PWM_SIGNALS, STATE_SIGNALS
 
 NS_PER_S = 1_000_000_000
 SENSITIVITY_PEAK = 4.0  # modulus margin 0.25, see the module docstring
@@ -67,7 +67,7 @@ def _variables(execution, index: int) -> dict[str, int]:
 
 def _observe(execution, observer, plant: int, ctrl: int, pvars: dict, cvars: dict, ren: dict) -> list:
     reals = observer.last_real_values(plant, [pvars[ren.get(n, n)] for n in RECORDED])
-    ints = observer.last_integer_values(ctrl, [cvars[n] for n in CONTROLLER_TO_PLANT])
+    ints = observer.last_integer_values(ctrl, [cvars[n] for n in PWM_SIGNALS])
     return [*reals, *ints]
 
 
@@ -107,7 +107,7 @@ def _run_execution(
                     manipulator.slave_real_values(ctrl, [cvars[name]], [float(value)])
     # No row at t = 0: libcosim initialises the FMUs inside its first step, so there is nothing to observe.
     data = np.array(rows, dtype=float)
-    names = ("time", *RECORDED, *CONTROLLER_TO_PLANT)
+    names = ("time", *RECORDED, *PWM_SIGNALS)
     return {n: data[:, i] for i, n in enumerate(names)}
 
 
@@ -131,9 +131,9 @@ def run_libcosim(
         CosimLocalSlave(fmu_path=str(Path(controller_fmu).resolve()), instance_name="controller")
     )
     pvars, cvars = _variables(execution, plant), _variables(execution, ctrl)
-    for n in PLANT_TO_CONTROLLER:
+    for n in STATE_SIGNALS:
         _connect(execution, "Real", plant, pvars[ren.get(n, n)], ctrl, cvars[n])
-    for n in CONTROLLER_TO_PLANT:
+    for n in PWM_SIGNALS:
         _connect(execution, "Integer", ctrl, cvars[n], plant, pvars[ren.get(n, n)])
     return _run_execution(execution, plant, ctrl, stop_time, step, ren, record_every, schedule)
 
@@ -142,7 +142,7 @@ def run_libcosim_ssp(
     ssp_path: Path | str, stop_time: float, step: float = 1e-3, record_every: int = 10
 ) -> dict[str, np.ndarray]:
     """Fly an SSP file in libcosim's SSP loader (connections taken from the SSD)."""
-    from harness.ssp import plant_mapping, read_system_ssp
+    from harness.cosim.ssp import plant_mapping, read_system_ssp
 
     CosimExecution, *_ = _cosim()
     execution = CosimExecution.from_ssp_file(
@@ -166,7 +166,7 @@ def run_fmpy_ssp(ssp_path: Path | str, stop_time: float, step: float = 1e-3, rec
     """
     from fmpy.ssp.simulation import simulate_ssp
 
-    from harness.ssp import PLANT, plant_mapping, read_system_ssp
+    from harness.cosim.ssp import PLANT, plant_mapping, read_system_ssp
 
     _, _, connections = read_system_ssp(ssp_path)
     ren = plant_mapping(connections)

@@ -1,7 +1,7 @@
 """Misuse of an FMU through fmpy: every case must return an FMI error status and log a message, and must
 never crash or hang the host.
 
-Each case runs in its own child process (`python -m harness.compliance_misuse <fmu> <case>`), so a crash
+Each case runs in its own child process (`python -m harness.compliance.misuse <fmu> <case>`), so a crash
 (the child dies by a signal) or a hang (the child outlives its timeout) is observed, not suffered. After
 the misuse the child still calls fmi2Terminate and fmi2FreeInstance, as a host would.
 
@@ -30,7 +30,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from harness.compliance_static import CheckResult
+from harness.compliance.result import CheckResult
 
 STATUS = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 CASE_TIMEOUT_S = 60.0
@@ -286,10 +286,9 @@ def _child(fmu: str, case: str) -> None:
 
 
 def _run_case(fmu: Path, case: str, timeout: float) -> Outcome:
-    cmd = [sys.executable, "-m", "harness.compliance_misuse", str(fmu), case]
-    repo = Path(__file__).resolve().parents[1]
+    cmd = [sys.executable, "-m", "harness.compliance.misuse", str(fmu), case]
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=repo)
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         return Outcome(case, "?", None, [], "hung", f"no answer within {timeout:.0f} s")
     if proc.returncode < 0:

@@ -25,7 +25,7 @@ from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from harness.compliance_static import CheckResult
+from harness.compliance.result import CheckResult
 
 STEP = 1e-3
 SEQUENCE_CYCLES = 20
@@ -103,6 +103,13 @@ class Driver:
             slave.doStep(currentCommunicationPoint=k * STEP, communicationStepSize=STEP)
             rows.append(self.outputs_now(slave))
         return rows
+
+
+def _release(slave, state) -> None:
+    """Free a saved state, then the instance that holds it."""
+    slave.freeFMUstate(state)
+    slave.terminate()
+    slave.freeInstance()
 
 
 def _first_difference(a: list, b: list) -> str:
@@ -187,29 +194,23 @@ def check_state(drv: Driver, before: int = 400, after: int = 400) -> CheckResult
     # Same instance: rewind to the saved state and run the same continuation again.
     ref.setFMUstate(state)
     rewound = drv.run(ref, before, after)
-    same = rewound == uninterrupted
-    ok &= same
+    ok &= rewound == uninterrupted
     details.append(
         f"setFMUstate in the same instance, {after} steps: {_first_difference(uninterrupted, rewound)}"
     )
-    ref.freeFMUstate(state)
-    ref.terminate()
-    ref.freeInstance()
+    _release(ref, state)
     # Fresh instance: the serialized bytes must carry every hidden state.
     fresh = drv.slave("restored")
     drv.start(fresh)
     restored = fresh.deSerializeFMUstate(bytes(blob))
     fresh.setFMUstate(restored)
     resumed = drv.run(fresh, before, after)
-    same = resumed == uninterrupted
-    ok &= same
+    ok &= resumed == uninterrupted
     details.append(
         f"deserialized into a fresh instance ({len(blob)} bytes), {after} steps: "
         f"{_first_difference(uninterrupted, resumed)}"
     )
-    fresh.freeFMUstate(restored)
-    fresh.terminate()
-    fresh.freeInstance()
+    _release(fresh, restored)
     if len(set(uninterrupted)) < 2:
         ok = False
         details.append("outputs did not change over the continuation, so the check proves nothing")

@@ -10,26 +10,15 @@ from __future__ import annotations
 import hashlib
 import math
 import zipfile
-from dataclasses import dataclass, field
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from fmpy.validation import validate_fmu
 
+from harness.compliance.result import CheckResult
+
 PYTHONFMU_RUNTIME = "pythonfmu"
 TICK_S = 1e-3  # the firmware's stabilizer period; DESIGN.md "Time"
-
-
-@dataclass
-class CheckResult:
-    """One gate check: its name, whether it passed, and the evidence (one line per finding)."""
-
-    name: str
-    passed: bool
-    details: list[str] = field(default_factory=list)
-
-    def line(self) -> str:
-        return f"[{'PASS' if self.passed else 'FAIL'}] {self.name}"
 
 
 def _md_root(fmu: Path) -> ET.Element:

@@ -1,8 +1,8 @@
 """System-level compliance checks: the closed loop in foreign masters, the SSP file, and swapped FMUs.
 
 - libcosim (libcosimpy) flies the 20 s check flight. It must equal the fmpy Jacobi loop to round-off and
-  stay within the one-step-delay bound (harness.compliance_masters) of the project's fmpy master
-  (harness.master.Master, Gauss-Seidel order).
+  stay within the one-step-delay bound (harness.compliance.masters) of the project's fmpy master
+  (harness.cosim.fmi.Master, Gauss-Seidel order).
 - dist/CrazyflieSystem.ssp holds both FMUs and their connections; fmpy.ssp.simulate_ssp and libcosim's SSP
   loader fly it with no setpoint source connected, so the controller's start values (DESIGN.md) must make
   the vehicle take off and hover at 0.5 m; both differ from our master by the Jacobi delay only.
@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.compliance_loop import RECORDED, run_loop
-from harness.compliance_masters import (
+from harness.compliance.loop import RECORDED, run_loop
+from harness.compliance.masters import (
     SENSITIVITY_PEAK,
     delay_bound,
     effective_gain,
@@ -29,7 +29,7 @@ from harness.compliance_masters import (
     run_libcosim,
     run_libcosim_ssp,
 )
-from harness.compliance_static import CheckResult
+from harness.compliance.result import CheckResult
 
 STEP = 1e-3
 FLIGHT_S = 20.0
@@ -52,7 +52,7 @@ SCHEDULE = [
 
 
 def _schedule_for_master(schedule):
-    from harness.setpoints import Setpoint, SetpointSchedule
+    from harness.cosim.setpoints import Setpoint, SetpointSchedule
 
     held = {"sp_active": True, "x_sp": 0.0, "y_sp": 0.0, "z_sp": 0.5, "yaw_sp": 0.0}
     times, values = [], []
@@ -65,7 +65,7 @@ def _schedule_for_master(schedule):
 
 def run_master(plant, controller, stop_time, schedule=SCHEDULE, mapping=None) -> dict[str, np.ndarray]:
     """Fly with the project's fmpy master (Gauss-Seidel order); return the recorded pose and time."""
-    from harness.master import Master
+    from harness.cosim.fmi import Master
 
     master = Master(plant, controller, mapping={"plant": mapping} if mapping else None)
     result = master.run(
@@ -165,7 +165,7 @@ def _ssp_contents_match(ssp: Path, plant: Path, controller: Path) -> bool:
 
 
 def ssp_checks(plant: Path, controller: Path, ssp: Path) -> list[CheckResult]:
-    from harness.ssp import read_system_ssp, write_system_ssp
+    from harness.cosim.ssp import read_system_ssp, write_system_ssp
 
     results = []
     notes = []
@@ -182,12 +182,12 @@ def ssp_checks(plant: Path, controller: Path, ssp: Path) -> list[CheckResult]:
                 notes
                 + [
                     f"components: plant={p.name}, controller={c.name}",
-                    "read back by harness.ssp.read_system_ssp",
+                    "read back by harness.cosim.ssp.read_system_ssp",
                 ],
             )
         )
     # `cfsim run --mapping <ssp>` goes through harness.run.run_flight, which reads the SSP with
-    # harness.ssp.read_system_ssp: the SSP's FMUs, its connections as the mapping, our master.
+    # harness.cosim.ssp.read_system_ssp: the SSP's FMUs, its connections as the mapping, our master.
     from harness.run import run_flight
 
     flown = run_flight(
@@ -261,9 +261,9 @@ def _controller_without(controller: Path, dest: Path, name: str) -> Path:
 
 
 def swap_checks(controller: Path) -> list[CheckResult]:
-    from harness.compliance_fixtures import build_c_plant, renamed_mapping
-    from harness.interface import InterfaceError
-    from harness.ssp import default_connections, plant_mapping, read_system_ssp, write_system_ssp
+    from harness.compliance.fixtures import build_c_plant, renamed_mapping
+    from harness.cosim.interface import InterfaceError
+    from harness.cosim.ssp import default_connections, plant_mapping, read_system_ssp, write_system_ssp
 
     results = []
     with tempfile.TemporaryDirectory(prefix="cfsim_swap_") as tmp:
@@ -315,7 +315,7 @@ def swap_checks(controller: Path) -> list[CheckResult]:
             )
         broken = _controller_without(controller, tmp, "vbat")
         try:
-            from harness.master import Master
+            from harness.cosim.fmi import Master
 
             Master(c_plant, broken)
             results.append(
