@@ -2,21 +2,19 @@
 
 Each sub-command is a thin shell over one function (STYLE.md, the fmpy example):
 build -> harness.fmu_build.build_all, run -> harness.run.run_flight, validate ->
-harness.validation.run_validation, check -> harness.compliance.main, bench -> benchmarks/bench_cosim.py main.
+harness.validation.runs.run_validation, check -> harness.compliance.gate.main, bench ->
+benchmarks.bench_cosim.main. FMUs that run, validate and check build themselves go to the cache directory
+(harness.resources); outputs go where --out says, relative to the working directory.
 Bad input ends with `cfsim: error: ...` and exit status 2, never a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
-from pathlib import Path
 from typing import Any
 
 from harness.run import run_flight
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def _key_values(items: list[str] | None, what: str) -> dict[str, str]:
@@ -32,7 +30,7 @@ def _key_values(items: list[str] | None, what: str) -> dict[str, str]:
 def _cmd_build(args: argparse.Namespace) -> int:
     from harness.fmu_build import build_all
 
-    for path in build_all(dest=args.dest):
+    for path in build_all(dest=args.out):
         print(path)
     return 0
 
@@ -67,7 +65,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from harness.validation import format_table, run_validation
+    from harness.validation.runs import run_validation
+    from harness.validation.tables import render
 
     metrics = run_validation(
         args.config,
@@ -78,17 +77,17 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         progress=False if args.quiet else None,
         duration_ms=round(args.duration * 1000),
         pwm_source=args.pwm_source,
+        fmu_dir=args.fmu_dir,
     )
-    print(format_table(metrics))
-    print(f"\nwall time {metrics['wall_s_total']:.1f} s; results in {args.out}/ (report.md, metrics.json)")
-    failed = [n for n, e in metrics["configurations"].items() if e["rmse"] is None]
-    return 1 if failed else 0
+    print(render(metrics))
+    print(f"\nwall time {metrics.wall_s_total:.1f} s; results in {args.out}/ (report.md, metrics.json)")
+    return 1 if metrics.failed else 0
 
 
 def _run_check(argv: list[str]) -> int:
     """`cfsim check`: harness.compliance is imported only here, so the other commands never depend on it."""
     try:
-        from harness import compliance
+        from harness.compliance import gate as compliance
     except Exception as exc:  # missing module, or one that fails to import
         print(
             f"cfsim check: the compliance gate (harness/compliance.py) is not available: {exc}",
@@ -101,33 +100,34 @@ def _run_check(argv: list[str]) -> int:
 
 
 def _run_bench(argv: list[str]) -> int:
-    """`cfsim bench ARGS`: benchmarks/bench_cosim.py's main(ARGS), loaded only here."""
-    script = REPO / "benchmarks" / "bench_cosim.py"
-    if not script.is_file():
-        print(f"cfsim bench: {script.relative_to(REPO)} is not there", file=sys.stderr)
+    """`cfsim bench ARGS`: benchmarks.bench_cosim's main(ARGS), imported only here."""
+    try:
+        from benchmarks import bench_cosim
+    except ImportError as exc:
+        print(f"cfsim bench: the benchmarks package is not available: {exc}", file=sys.stderr)
         return 2
-    spec = importlib.util.spec_from_file_location("bench_cosim", script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return int(module.main(argv) or 0)
+    return int(bench_cosim.main(argv) or 0)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from harness.validation import CONFIGURATIONS, DEFAULT_LOG, DEFAULT_OUT, DURATION_MS
+    from harness.validation.configurations import CONFIGURATIONS
+    from harness.validation.runs import DEFAULT_LOG, DEFAULT_OUT, DURATION_MS
 
     parser = argparse.ArgumentParser(
         prog="cfsim", description="Crazyflie 2.1 FMI twin: build, fly, validate."
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("build", help="build dist/CrazyfliePlant.fmu and dist/CrazyflieController.fmu")
-    p.add_argument("--dest", default=str(REPO / "dist"), help="output directory (default dist/)")
+    p = sub.add_parser("build", help="build CrazyfliePlant.fmu, CrazyflieController.fmu and the SSP")
+    p.add_argument(
+        "--out", "--dest", default="dist", help="output directory (default: dist under the working directory)"
+    )
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("run", help="fly a setpoint CSV or flight log (default: the built-in scenario)")
     p.add_argument("setpoints", nargs="?", help="CSV with t_s, x_sp_m, y_sp_m, z_sp_m[, yaw_sp_deg, active]")
-    p.add_argument("--plant", help="plant FMU (default dist/CrazyfliePlant.fmu, built if needed)")
-    p.add_argument("--controller", help="controller FMU (default dist/CrazyflieController.fmu)")
+    p.add_argument("--plant", help="plant FMU (default: built into the cache if needed)")
+    p.add_argument("--controller", help="controller FMU (default: built into the cache)")
     p.add_argument("--release", help="controller release parameter (2023.11, 2026.08, seed-simulink)")
     p.add_argument("--preset", help="plant preset parameter (paper-simulink, paper-text, best)")
     p.add_argument(
@@ -151,9 +151,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--config", action="append", choices=list(CONFIGURATIONS), help="one configuration (repeatable)"
     )
     p.add_argument(
-        "--log", default=str(DEFAULT_LOG), help="flight log (default data/flight230_validation.csv)"
+        "--log", default=str(DEFAULT_LOG), help="flight log (default: the shipped flight230_validation.csv)"
     )
-    p.add_argument("--out", default=str(DEFAULT_OUT.relative_to(REPO)), help="output directory")
+    p.add_argument("--out", default=str(DEFAULT_OUT), help=f"output directory (default {DEFAULT_OUT})")
+    p.add_argument(
+        "--fmu-dir",
+        help="where the FMUs are built if missing or stale (default: the cache, harness.resources)",
+    )
     p.add_argument("--path", choices=("fmu", "direct"), default="fmu", help="through the FMUs or in-process")
     p.add_argument("--jobs", type=int, help="parallel processes (default: one per core)")
     p.add_argument("--duration", type=float, default=DURATION_MS / 1000, help=argparse.SUPPRESS)
@@ -166,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_validate)
 
-    sub.add_parser("check", help="FMI compliance gate of the FMUs (harness.compliance)", add_help=False)
+    sub.add_parser("check", help="FMI compliance gate of the FMUs (harness.compliance.gate)", add_help=False)
 
     sub.add_parser("bench", help="co-simulation benchmark (benchmarks/bench_cosim.py; `cfsim bench -h`)")
     return parser

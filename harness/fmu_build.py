@@ -18,8 +18,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from harness.resources import fmu_sources_dir, model_package_dir
+
 REPO = Path(__file__).resolve().parents[1]
-FMU_SRC = REPO / "fmu_src"
+# From the installed package data (harness.resources), so a wheel builds the FMUs as a clone does.
+FMU_SRC = fmu_sources_dir()
 DIST = REPO / "dist"
 
 
@@ -37,7 +40,7 @@ class FmuSource:
 
     @property
     def package_path(self) -> Path:
-        return FMU_SRC / self.package
+        return model_package_dir(self.package)
 
     def sources(self) -> list[Path]:
         files = [self.script_path, Path(__file__).resolve()]
@@ -213,7 +216,7 @@ def build_fmu(source: FmuSource, dest: Path = DIST) -> Path:
 
 def build_all(dest: Path | str = DIST) -> list[Path]:
     """Build every FMU of the project into dest (default dist/), and the SSP system file of the two."""
-    from harness.ssp import write_system_ssp
+    from harness.cosim.ssp import write_system_ssp
 
     fmus = [build_fmu(source, Path(dest)) for source in FMUS]
     return fmus + [write_system_ssp(fmus[0], fmus[1], Path(dest))]
