@@ -1,12 +1,13 @@
 """Speed of a validation flight: through the FMI master, through the FMI floor, and in-process (issue 3).
 
-Three cases, all flying the validation flight's logged setpoints (data/flight230_validation.csv, 100 Hz, held)
-at 1 ms communication steps in the `firmware-2023.11` configuration:
+Three cases, all flying the validation flight's logged setpoints (harness/data/flight230_validation.csv,
+100 Hz, held) at 1 ms communication steps in the `firmware-2023.11` configuration:
 
-- fmi:    harness.master with dist/CrazyfliePlant.fmu and dist/CrazyflieController.fmu;
+- fmi:    harness.cosim.fmi with dist/CrazyfliePlant.fmu and dist/CrazyflieController.fmu;
 - floor:  the same master with two trivial FMUs of the same interfaces that do no work (floor_fmus/), built
           here into a temporary directory: the cost of the FMI plumbing alone;
-- direct: harness.direct, the same plant and twin objects stepped in-process with no FMI between them.
+- direct: harness.cosim.inprocess, the same plant and twin objects stepped in-process with no FMI between
+          them.
 
 Each case runs in its own subprocess (so one case's memory and imports do not pollute another's), repeats the
 flight --reps times and reports the median wall time; peak memory is the child's ru_maxrss. The table goes to
@@ -172,7 +173,7 @@ def run(args: argparse.Namespace) -> dict:
             "reps": args.reps,
             "comm_step_s": 0.001,
             "configuration": "firmware-2023.11",
-            "setpoints": "data/flight230_validation.csv",
+            "setpoints": "harness/data/flight230_validation.csv",
         },
         "machine": _machine(),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),

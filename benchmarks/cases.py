@@ -1,7 +1,8 @@
-"""The flights the benchmark times, through the product's own entry point (harness.validation).
+"""The flights the benchmark times, through the product's own entry point (harness.validation.runs).
 
 Every case is `harness.validation.fly_configuration` for the `firmware-2023.11` configuration on the
-validation log's setpoints (data/flight230_validation.csv, 100 Hz, zero-order held) at 1 ms steps: with the
+validation log's setpoints (harness/data/flight230_validation.csv, 100 Hz, zero-order held) at 1 ms steps:
+with the
 real FMUs (path "fmu"), with the floor FMUs in their place (same master, same flight), or in-process (path
 "direct"). The wall time covers what a user waits for in one flight: building the setpoint schedule, loading
 and initialising the models, the loop and the recording at 10 ms.
@@ -20,8 +21,9 @@ def fly(path: str, duration_s: float, fmus: dict[str, Path] | None = None) -> tu
 
     Returns (wall s, CPU s of this process, ticks). The CPU time is the steadier figure on a busy machine.
     """
-    from harness.flightlog import load_flight_log
-    from harness.validation import CONFIGURATIONS, DEFAULT_LOG, fly_configuration
+    from harness.validation.configurations import CONFIGURATIONS
+    from harness.validation.logs import load_flight_log
+    from harness.validation.runs import DEFAULT_LOG, fly_configuration
 
     log = load_flight_log(DEFAULT_LOG)
     duration_ms = round(duration_s * 1000.0)

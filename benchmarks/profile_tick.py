@@ -1,9 +1,10 @@
 """Where a tick's time goes: microseconds per 1 ms tick for each part of a validation flight.
 
-The direct path (harness.direct.run_direct) is flown with its plant and twin methods wrapped in timers,
-which splits it into plant set_pwm, plant do_step, twin do_step and the loop itself; the timer's own cost is
-measured and taken off. With --fmi the FMI path and the floor are flown too (through harness.validation, as
-the benchmark does), and the FMI plumbing and the adapters' share follow by difference:
+The direct path (harness.cosim.inprocess.run_direct) is flown with its plant and twin methods wrapped in
+timers, which splits it into plant set_pwm, plant do_step, twin do_step and the loop itself; the timer's own
+cost is measured and taken off. With --fmi the FMI path and the floor are flown too (through
+harness.validation.runs, as the benchmark does), and the FMI plumbing and the adapters' share follow by
+difference:
 
     adapters = FMI path - floor - (plant + twin).
 
@@ -78,10 +79,11 @@ def _timed(fn, acc: list[float]):
 
 def direct_breakdown(duration_s: float) -> dict[str, float]:
     """us per tick of plant set_pwm, plant do_step, twin do_step and the rest of the direct loop."""
-    from harness.direct import make_models, run_direct
-    from harness.flightlog import load_flight_log
-    from harness.setpoints import schedule_from_table
-    from harness.validation import CONFIGURATIONS, DEFAULT_LOG, INITIAL_POSE
+    from harness.cosim.inprocess import make_models, run_direct
+    from harness.cosim.setpoints import schedule_from_table
+    from harness.validation.configurations import CONFIGURATIONS, INITIAL_POSE
+    from harness.validation.logs import load_flight_log
+    from harness.validation.runs import DEFAULT_LOG
 
     config = CONFIGURATIONS[CONFIGURATION]
     schedule = schedule_from_table(load_flight_log(DEFAULT_LOG))

@@ -51,12 +51,13 @@ def fingerprint(columns: list[str], data: np.ndarray) -> dict:
 
 
 def fly(config: str, duration_ms: int, interval_ms: int, path: str = "direct", fmus: dict | None = None):
-    """One flight of a validation configuration on the logged setpoints (harness.validation's entry point)."""
-    from harness.direct import make_models, run_direct
-    from harness.flightlog import load_flight_log
-    from harness.master import Master
-    from harness.setpoints import schedule_from_table
-    from harness.validation import CONFIGURATIONS, DEFAULT_LOG, INITIAL_POSE
+    """One flight of a validation configuration on the logged setpoints (harness.validation.runs)."""
+    from harness.cosim.fmi import Master
+    from harness.cosim.inprocess import make_models, run_direct
+    from harness.cosim.setpoints import schedule_from_table
+    from harness.validation.configurations import CONFIGURATIONS, INITIAL_POSE
+    from harness.validation.logs import load_flight_log
+    from harness.validation.runs import DEFAULT_LOG
 
     c = CONFIGURATIONS[config]
     schedule = schedule_from_table(load_flight_log(DEFAULT_LOG))

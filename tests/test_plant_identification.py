@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 from plant_support import REPO  # noqa: F401  (import path for crazyflie_plant)
 
+from harness.resources import data_file
+
 # plant_support puts fmu_src on sys.path in a plain checkout, so it comes first
 # isort: split
 from crazyflie_plant import Plant, params_for_preset
@@ -42,7 +44,7 @@ def test_identification_recovers_the_lag_of_a_synthetic_log(tau):
 
 def test_motor_logs_read_with_the_body_pitch_sign():
     # rear motors M2 + M3 up at the x step (t = 0.26 s) pitch the nose down: q must become positive
-    t, pwm, q = load_log(REPO / "data" / "motor_step_test_0p5s.csv")
+    t, pwm, q = load_log(data_file("motor_step_test_0p5s.csv"))
     k = int(np.searchsorted(t, 0.26))
     assert (pwm[1, k] + pwm[2, k]) - (pwm[0, k] + pwm[3, k]) > 40000
     assert q[k + 6] > 5.0
@@ -54,5 +56,5 @@ def test_shipped_motor_time_constant_is_the_joint_fit_of_the_motor_logs():
     from crazyflie_plant.params import TAU_MOTOR_IDENTIFIED
 
     names = ("motor_pitch_oscillation_20s.csv", "motor_step_test_0p5s.csv")
-    logs = [load_log(REPO / "data" / n) for n in names]
+    logs = [load_log(data_file(n)) for n in names]
     assert fit_joint(logs) == pytest.approx(TAU_MOTOR_IDENTIFIED, abs=5e-4)

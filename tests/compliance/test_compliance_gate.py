@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from harness import compliance
-from harness.compliance_fixtures import build_c_plant, build_py_fixture
+from harness.compliance import gate as compliance
+from harness.compliance.fixtures import build_c_plant, build_py_fixture
 
 
 @pytest.fixture(scope="module")

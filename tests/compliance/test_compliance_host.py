@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from harness.compliance_fixtures import build_c_plant, build_py_fixture
-from harness.compliance_host import host_checks, libpython
+from harness.compliance.fixtures import build_c_plant, build_py_fixture
+from harness.compliance.host import host_checks, libpython
 
 pytestmark = pytest.mark.skipif(libpython() is None, reason="this Python has no shared libpython")
 

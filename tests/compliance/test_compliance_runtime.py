@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from harness.compliance_fixtures import build_c_plant, build_py_fixture
-from harness.compliance_misuse import misuse_outcomes
-from harness.compliance_sequence import sequence_checks
+from harness.compliance.fixtures import build_c_plant, build_py_fixture
+from harness.compliance.misuse import misuse_outcomes
+from harness.compliance.sequence import sequence_checks
 
 
 @pytest.fixture(scope="module")

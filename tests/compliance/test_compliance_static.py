@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from harness.compliance_fixtures import build_c_plant
-from harness.compliance_static import (
+from harness.compliance.fixtures import build_c_plant
+from harness.compliance.static import (
     check_default_experiment,
     check_dependencies,
     check_module_names,

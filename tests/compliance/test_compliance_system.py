@@ -12,16 +12,16 @@ from pathlib import Path
 
 import pytest
 
-from harness.compliance_fixtures import build_c_plant, build_py_fixture, renamed_mapping
-from harness.compliance_loop import run_loop
-from harness.compliance_masters import (
+from harness.compliance.fixtures import build_c_plant, build_py_fixture, renamed_mapping
+from harness.compliance.loop import run_loop
+from harness.compliance.masters import (
     delay_bound,
     max_difference,
     run_fmpy_ssp,
     run_libcosim,
     run_libcosim_ssp,
 )
-from harness.ssp import default_connections, plant_mapping, read_system_ssp, write_system_ssp
+from harness.cosim.ssp import default_connections, plant_mapping, read_system_ssp, write_system_ssp
 
 SCHEDULE = [(0.0, {"z_sp": 0.5}), (1.5, {"x_sp": 0.2, "yaw_sp": 0.3}), (2.5, {"z_sp": 0.7})]
 

@@ -4,25 +4,24 @@ Limits from FIRMWARE_SPEC.md §4: the position PIDs' output (the velocity setpoi
 velocity PIDs' output (the attitude setpoint) at 20 deg per axis. A 1 m step asks for 2 m/s (kp = 2), so the
 velocity cap is reached and the step takes at least 1 m / 1.1 m/s minus what overshoot buys. The flight
 log shows the real vehicle peaking at 1.22 m/s during its x step (finite differences of
-data/flight230_validation.csv between 10 and 15 s), so a peak speed above 1.1 m/s by up to 20 % is physical:
-the attitude loop lags the velocity setpoint.
+harness/data/flight230_validation.csv between 10 and 15 s), so a peak speed above 1.1 m/s by up to 20 % is
+physical: the attitude loop lags the velocity setpoint.
 """
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from harness.direct import make_models, run_direct
-from harness.flightlog import load_flight_log
-from harness.master import Master
-from harness.setpoints import default_scenario, schedule_from_table
-from harness.validation import INITIAL_POSE
+from harness.cosim.fmi import Master
+from harness.cosim.inprocess import make_models, run_direct
+from harness.cosim.setpoints import default_scenario, schedule_from_table
+from harness.resources import data_file
+from harness.validation.configurations import INITIAL_POSE
+from harness.validation.logs import load_flight_log
 
-REPO = Path(__file__).resolve().parents[1]
 V_CAP = 1.1  # m/s, FIRMWARE_SPEC.md §4
 TILT_CAP = 20.0  # deg per axis, FIRMWARE_SPEC.md §4
 
@@ -35,7 +34,7 @@ def _window(res, a: float, b: float) -> np.ndarray:
 @pytest.fixture(scope="module")
 def log_flight(plant_fmu, controller_fmu):
     """The first 25 s of the paper's flight (hover, 1 m x step, hover) from (0, 0, 0.5) m at rest."""
-    schedule = schedule_from_table(load_flight_log(REPO / "data" / "flight230_validation.csv"))
+    schedule = schedule_from_table(load_flight_log(data_file("flight230_validation.csv")))
     master = Master(
         plant_fmu, controller_fmu, plant_params=dict(INITIAL_POSE), controller_params={"release": "2023.11"}
     )

@@ -1,7 +1,7 @@
 """Flight logs, setpoint CSVs and CLI input errors: every bad input is a clear message, never a traceback.
 
-Expected facts about the shipped log come from data/README.md (23008 rows at 100 Hz, t = 0.00 ... 230.07 s,
-setpoint steps at 10 s, 30 s, ..., one intermediate sample at 40.01 s with y = 0.261).
+Expected facts about the shipped log come from harness/data/README.md (23008 rows at 100 Hz,
+t = 0.00 ... 230.07 s, setpoint steps at 10 s, 30 s, ..., one intermediate sample at 40.01 s with y = 0.261).
 """
 
 from __future__ import annotations
@@ -12,11 +12,12 @@ from pathlib import Path
 import pytest
 
 from harness.cli import main
-from harness.flightlog import FlightLogError, load_flight_log
-from harness.setpoints import NULL_SETPOINT, default_scenario, load_setpoints, schedule_from_table
+from harness.cosim.csvtable import FlightLogError
+from harness.cosim.setpoints import NULL_SETPOINT, default_scenario, load_setpoints, schedule_from_table
+from harness.resources import data_file
+from harness.validation.logs import load_flight_log
 
-REPO = Path(__file__).resolve().parents[1]
-LOG = REPO / "data" / "flight230_validation.csv"
+LOG = data_file("flight230_validation.csv")
 
 
 def _write(tmp_path, text: str, name: str = "sp.csv") -> Path:

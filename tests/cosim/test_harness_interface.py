@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from harness_support import build_fixture_controller, build_fixture_plant, rewrite_model_description
 
-from harness.interface import InterfaceError, check_interface, read_fmu_info
-from harness.mapping import load_mapping
-from harness.master import Master
-from harness.setpoints import default_scenario
+from harness.cosim.fmi import Master
+from harness.cosim.interface import InterfaceError, check_interface, read_fmu_info
+from harness.cosim.mapping import load_mapping
+from harness.cosim.setpoints import default_scenario
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +94,7 @@ def test_renamed_fmu_needs_a_mapping_and_then_flies_like_the_original(stand_ins,
     with pytest.raises(InterfaceError, match="missing input 'm1'"):
         Master(stand_ins["renamed"], stand_ins["controller"])
     table = tmp_path / "mapping.json"
-    from harness.compliance_fixtures import renamed_mapping
+    from harness.compliance.fixtures import renamed_mapping
 
     table.write_text(json.dumps({"plant": renamed_mapping(), "_comment": "ours -> theirs"}))
     mapping, _, _ = load_mapping(table)
@@ -121,9 +121,9 @@ def test_mapping_table_errors_are_clear(tmp_path):
 
 
 def test_ssp_file_names_the_fmus_and_maps_the_renamed_plant(stand_ins, tmp_path):
-    from harness.compliance_fixtures import renamed_mapping
+    from harness.compliance.fixtures import renamed_mapping
+    from harness.cosim.ssp import default_connections, write_system_ssp
     from harness.run import run_flight
-    from harness.ssp import default_connections, write_system_ssp
 
     ssp = write_system_ssp(
         stand_ins["renamed"],

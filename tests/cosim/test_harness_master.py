@@ -11,8 +11,8 @@ import json
 import pytest
 from harness_support import build_probe
 
-from harness.master import Master, real_to_int
-from harness.setpoints import Setpoint, SetpointSchedule
+from harness.cosim.fmi import Master, real_to_int
+from harness.cosim.setpoints import Setpoint, SetpointSchedule
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,7 @@
 """Scoring and outputs of the validation run.
 
-The RMSE cases are worked by hand; Table 3's values come from the paper (data/README.md, SEED_SIMULINK.md §7).
+The RMSE cases are worked by hand; Table 3's values come from the paper (harness/data/README.md,
+SEED_SIMULINK.md §7).
 """
 
 from __future__ import annotations
@@ -11,18 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.flightlog import Table
-from harness.recorder import FlightResult
-from harness.validation import (
-    CONFIGURATIONS,
-    RMSE_KEYS,
-    TABLE3_SCRIPT,
-    rmse_against_log,
-    run_validation,
-    wrap_deg,
-)
-
-REPO = Path(__file__).resolve().parents[1]
+from harness.cosim.csvtable import Table
+from harness.cosim.recorder import FlightResult
+from harness.validation.configurations import CONFIGURATIONS
+from harness.validation.metrics import RMSE_KEYS, TABLE3_SCRIPT, rmse_against_log, wrap_deg
+from harness.validation.runs import run_validation
 
 
 def _pair(sim_yaw_deg, log_yaw_deg, dx=0.0):
@@ -42,15 +36,15 @@ def _pair(sim_yaw_deg, log_yaw_deg, dx=0.0):
 def test_yaw_error_wraps_once_across_180_deg():
     res, log = _pair([179.0, -179.0, 90.0], [-179.0, 179.0, 90.0])
     # errors 358 and -358 deg are 2 deg the short way: rms of (-2, 2, 0)
-    assert rmse_against_log(res, log)["yaw_deg"] == pytest.approx(np.sqrt(8.0 / 3.0))
+    assert rmse_against_log(res, log).yaw_deg == pytest.approx(np.sqrt(8.0 / 3.0))
     assert wrap_deg(np.array([181.0, -181.0, 540.0])) == pytest.approx([-179.0, 179.0, -180.0])
 
 
 def test_rmse_units_are_cm_and_pwm_counts():
     res, log = _pair([0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], dx=0.01)
     rmse = rmse_against_log(res, log)
-    assert rmse["x_cm"] == pytest.approx(1.0)
-    assert [rmse[f"m{k}_pwm"] for k in range(1, 5)] == pytest.approx([10.0, 20.0, 30.0, 40.0])
+    assert rmse.x_cm == pytest.approx(1.0)
+    assert [getattr(rmse, f"m{k}_pwm") for k in range(1, 5)] == pytest.approx([10.0, 20.0, 30.0, 40.0])
 
 
 def test_validation_writes_metrics_trajectories_figures_and_report(tmp_path):
@@ -62,7 +56,7 @@ def test_validation_writes_metrics_trajectories_figures_and_report(tmp_path):
     entry = saved["configurations"]["best"]
     assert set(entry["rmse"]) == set(RMSE_KEYS)
     assert entry["controller"] == {"release": "2023.11"} and entry["plant"]["z0"] == 0.5
-    assert entry["wall_s"] >= 0 and metrics["configurations"]["best"]["status"] == "ok"
+    assert entry["wall_s"] >= 0 and metrics.configurations["best"].status == "ok"
     for name in (
         "trajectory_best.csv",
         "report.md",
@@ -78,9 +72,9 @@ def test_validation_writes_metrics_trajectories_figures_and_report(tmp_path):
 @pytest.mark.slow
 def test_paper_configuration_reproduces_table3_through_the_fmus(tmp_path):
     metrics = run_validation(["paper"], out_dir=tmp_path, path="fmu", jobs=1, progress=False, figures=False)
-    rmse = metrics["configurations"]["paper"]["rmse"]
-    for key, printed in TABLE3_SCRIPT.items():
-        assert rmse[key] == pytest.approx(printed, abs=0.02), key
+    rmse = metrics.configurations["paper"].rmse
+    for key, printed in TABLE3_SCRIPT.pose().items():
+        assert getattr(rmse, key) == pytest.approx(printed, abs=0.02), key
     assert CONFIGURATIONS["paper"].release == "seed-simulink"
     rows = (tmp_path / "trajectory_paper.csv").read_text().splitlines()
     assert len(rows) == 1 + 23001  # t = 0.00 ... 230.00 s, the paper's N
