@@ -32,7 +32,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 CASES = ("fmi", "floor", "direct")
-DEFAULT_JSON = REPO / "results" / "bench" / "bench_cosim.json"
+DEFAULT_JSON = Path("results") / "bench" / "bench_cosim.json"  # under the working directory
 FLIGHT_S = 230.0
 TARGET_RTF = {"fmi": 25.0, "direct": 50.0}
 
@@ -166,6 +166,7 @@ def run(args: argparse.Namespace) -> dict:
         raise ValueError(f"--cases: unknown case(s) {what}; choose from {', '.join(CASES)}")
     from benchmarks.floor import build_floor
     from harness.fmu_build import ensure_built
+    from harness.resources import fmu_cache_dir
 
     result: dict = {
         "settings": {
@@ -184,7 +185,7 @@ def run(args: argparse.Namespace) -> dict:
     with tempfile.TemporaryDirectory(prefix="cfsim_bench_") as tmp:
         fmus: dict[str, dict[str, Path]] = {}
         if "fmi" in selected:
-            built = ensure_built()
+            built = ensure_built(fmu_cache_dir())
             fmus["fmi"] = {"plant": built["CrazyfliePlant"], "controller": built["CrazyflieController"]}
         if "floor" in selected:
             fmus["floor"] = build_floor(Path(tmp))

@@ -86,7 +86,7 @@ def _model_commits() -> dict[str, str]:
         )
         return out.stdout.strip() or "unknown"
 
-    return {p: last(p) for p in ("fmu_src/crazyflie_plant", "fmu_src/crazyflie_twin", "harness/direct.py")}
+    return {p: last(p) for p in ("fmu_src/crazyflie_plant", "fmu_src/crazyflie_twin", "harness/cosim")}
 
 
 def write(path: Path = REFERENCE_FILE) -> dict:

@@ -46,14 +46,11 @@ from harness.cosim.interface import (
     signal_unit,
 )
 from harness.cosim.loop import fly
-from harness.cosim.recorder import FlightResult, Recorder
+from harness.cosim.recorder import DEFAULT_RECORD, OPTIONAL_RECORD, FlightResult, Recorder
 from harness.cosim.setpoints import HeldSetpoint, Setpoint, SetpointSchedule
 
 STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
-
-DEFAULT_RECORD = (*SETPOINT_SIGNALS, *STATE_SIGNALS, *PWM_SIGNALS)
-OPTIONAL_RECORD = ("omega1", "omega2", "omega3", "omega4", "cmd_thrust")
 
 
 def real_to_int(value: float) -> int:

@@ -16,10 +16,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from harness.cosim.fmi import DEFAULT_RECORD, OPTIONAL_RECORD
 from harness.cosim.interface import PWM_SIGNALS, STATE_SIGNALS, signal_unit
 from harness.cosim.loop import fly
-from harness.cosim.recorder import FlightResult, Recorder
+from harness.cosim.recorder import DEFAULT_RECORD, OPTIONAL_RECORD, FlightResult, Recorder
 from harness.cosim.setpoints import SETPOINT_FIELD, HeldSetpoint, Setpoint, SetpointSchedule
 
 UNQUANTISED_PWM = ("pwm1", "pwm2", "pwm3", "pwm4")

@@ -15,6 +15,13 @@ from typing import Any
 
 import numpy as np
 
+from harness.cosim.interface import PWM_SIGNALS, SETPOINT_SIGNALS, STATE_SIGNALS
+
+# What a flight records unless told otherwise: the setpoint held, the plant outputs the controller reads and
+# the PWM; the optional columns are added when a model offers them.
+DEFAULT_RECORD = (*SETPOINT_SIGNALS, *STATE_SIGNALS, *PWM_SIGNALS)
+OPTIONAL_RECORD = ("omega1", "omega2", "omega3", "omega4", "cmd_thrust")
+
 
 @dataclass
 class FlightResult:

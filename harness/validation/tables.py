@@ -69,7 +69,7 @@ def render(metrics: ValidationMetrics, markdown: bool = False) -> str:
         return "\n".join(lines)
 
     def line(cells: list[str]) -> str:
-        return f"{cells[0]:<{LABEL_WIDTH}}" + "".join(f"{c:>{CELL_WIDTH}}" for c in cells[1:])
+        return (f"{cells[0]:<{LABEL_WIDTH}}" + "".join(f"{c:>{CELL_WIDTH}}" for c in cells[1:])).rstrip()
 
     head = line(titles)
     body = []
