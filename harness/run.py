@@ -1,7 +1,7 @@
 """`run_flight`: the one obvious entry point (STYLE.md): two FMUs, a setpoint source, options -> result.
 
-Defaults make a first run work from a fresh clone: the project's FMUs (built when missing or stale), the
-built-in scenario, 1 ms communication steps, 100 Hz recording.
+Defaults make a first run work from a fresh install: the project's FMUs (built into the cache directory of
+harness.resources when missing or stale), the built-in scenario, 1 ms communication steps, 100 Hz recording.
 """
 
 from __future__ import annotations

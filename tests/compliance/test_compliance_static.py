@@ -45,33 +45,26 @@ def test_hand_written_c_fixture_passes_every_static_check(c_plant):
     assert all(r.passed for r in results), [(r.name, r.details) for r in results if not r.passed]
 
 
-def test_real_without_unit_is_flagged_by_name(c_plant, tmp_path):
-    bad = _mutated(c_plant, tmp_path, '<Real unit="m" start="0.0"/>', '<Real start="0.0"/>')
-    result = check_units(bad)
+@pytest.mark.parametrize(
+    ("check", "old", "new", "finding"),
+    [
+        # a Real without a unit is flagged by name
+        (check_units, '<Real unit="m" start="0.0"/>', '<Real start="0.0"/>', "Real 'x' has no unit"),
+        # a unit missing from UnitDefinitions names the variable that uses it
+        (check_units, '<Unit name="V">', '<Unit name="volt">',
+         "Real 'vbat' has unit 'V' that UnitDefinitions"),
+        # an output with direct feedthrough
+        (check_dependencies, '<Unknown index="5" dependencies=""/>', '<Unknown index="5" dependencies="1"/>',
+         "output 'x' has dependencies=\"1\" (direct feedthrough)"),
+        # an output without a dependencies attribute
+        (check_dependencies, '<Unknown index="6" dependencies=""/>', '<Unknown index="6"/>',
+         "output 'y' has no dependencies attribute"),
+    ],
+)  # fmt: skip
+def test_model_description_defect_is_flagged_naming_the_variable(c_plant, tmp_path, check, old, new, finding):
+    result = check(_mutated(c_plant, tmp_path, old, new))
     assert not result.passed
-    assert result.details == ["Real 'x' has no unit"]
-
-
-def test_unit_missing_from_unit_definitions_is_flagged(c_plant, tmp_path):
-    bad = _mutated(c_plant, tmp_path, '<Unit name="V">', '<Unit name="volt">')
-    result = check_units(bad)
-    assert not result.passed
-    assert any("'vbat'" in d and "UnitDefinitions" in d for d in result.details)
-
-
-def test_output_with_direct_feedthrough_is_flagged(c_plant, tmp_path):
-    anchor = '<Unknown index="5" dependencies=""/>'
-    bad = _mutated(c_plant, tmp_path, anchor, anchor.replace('""', '"1"'))
-    result = check_dependencies(bad)
-    assert not result.passed
-    assert result.details == ["output 'x' has dependencies=\"1\" (direct feedthrough)"]
-
-
-def test_output_without_dependencies_attribute_is_flagged(c_plant, tmp_path):
-    bad = _mutated(c_plant, tmp_path, '<Unknown index="6" dependencies=""/>', '<Unknown index="6"/>')
-    result = check_dependencies(bad)
-    assert not result.passed
-    assert "output 'y' has no dependencies attribute" in result.details[0]
+    assert any(finding in d for d in result.details), result.details
 
 
 def test_integer_without_variability_counts_as_continuous(c_plant, tmp_path):
