@@ -55,7 +55,7 @@ class EchoController:
 
 
 def test_controller_reads_the_plant_at_t_and_holds_the_setpoint_of_t():
-    schedule = SetpointSchedule((2, 4), (Setpoint(True, 0.0, 0.0, 0.5, 0.0), NULL_SETPOINT))
+    schedule = SetpointSchedule((1, 4), (Setpoint(True, 0.0, 0.0, 0.5, 0.0), NULL_SETPOINT))
     plant, ctrl = TiltingPlant(), EchoController()
     res = run_direct(
         plant, ctrl, schedule, 5, record=["x", "z_sp", "m1"], record_interval_ms=1, progress=False
@@ -63,9 +63,9 @@ def test_controller_reads_the_plant_at_t_and_holds_the_setpoint_of_t():
     assert res.ok and res.t_end_s == 0.005
     # at tick t the controller sees the plant output at t (x = t after the plant's step over [t-1, t))
     assert [(t, x) for t, x, _ in ctrl.seen_x] == [(t, t / 1000.0) for t in range(6)]
-    # zero-order hold: nothing before 2 ms, 0.5 m over [2, 4) ms, the null setpoint from 4 ms
-    assert [z for _, _, z in ctrl.seen_x] == [0.0, 0.0, 0.5, 0.5, 0.0, 0.0]
-    assert list(res["z_sp"]) == [0.0, 0.0, 0.5, 0.5, 0.0, 0.0]
+    # zero-order hold: nothing before 1 ms, 0.5 m over [1, 4) ms, the null setpoint from 4 ms
+    assert [z for _, _, z in ctrl.seen_x] == [0.0, 0.5, 0.5, 0.5, 0.0, 0.0]
+    assert list(res["z_sp"]) == [0.0, 0.5, 0.5, 0.5, 0.0, 0.0]
     # the sample at t holds the PWM computed at t; the plant is not stepped past T = 5 ms
     assert list(res["m1"]) == [1, 2, 3, 4, 5, 6]
     assert [p[0] for p in plant.pwm_seen] == [1, 2, 3, 4, 5]
