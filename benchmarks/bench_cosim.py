@@ -1,12 +1,13 @@
 """Speed of a validation flight: through the FMI master, through the FMI floor, and in-process (issue 3).
 
-Three cases, all flying the validation flight's logged setpoints (data/flight230_validation.csv, 100 Hz, held)
-at 1 ms communication steps in the `firmware-2023.11` configuration:
+Three cases, all flying the validation flight's logged setpoints (harness/data/flight230_validation.csv,
+100 Hz, held) at 1 ms communication steps in the `firmware-2023.11` configuration:
 
-- fmi:    harness.master with dist/CrazyfliePlant.fmu and dist/CrazyflieController.fmu;
+- fmi:    harness.cosim.fmi with dist/CrazyfliePlant.fmu and dist/CrazyflieController.fmu;
 - floor:  the same master with two trivial FMUs of the same interfaces that do no work (floor_fmus/), built
           here into a temporary directory: the cost of the FMI plumbing alone;
-- direct: harness.direct, the same plant and twin objects stepped in-process with no FMI between them.
+- direct: harness.cosim.inprocess, the same plant and twin objects stepped in-process with no FMI between
+          them.
 
 Each case runs in its own subprocess (so one case's memory and imports do not pollute another's), repeats the
 flight --reps times and reports the median wall time; peak memory is the child's ru_maxrss. The table goes to
@@ -31,7 +32,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 CASES = ("fmi", "floor", "direct")
-DEFAULT_JSON = REPO / "results" / "bench" / "bench_cosim.json"
+DEFAULT_JSON = Path("results") / "bench" / "bench_cosim.json"  # under the working directory
 FLIGHT_S = 230.0
 TARGET_RTF = {"fmi": 25.0, "direct": 50.0}
 
@@ -165,6 +166,7 @@ def run(args: argparse.Namespace) -> dict:
         raise ValueError(f"--cases: unknown case(s) {what}; choose from {', '.join(CASES)}")
     from benchmarks.floor import build_floor
     from harness.build import ensure_built
+    from harness.resources import fmu_cache_dir
 
     result: dict = {
         "settings": {
@@ -172,7 +174,7 @@ def run(args: argparse.Namespace) -> dict:
             "reps": args.reps,
             "comm_step_s": 0.001,
             "configuration": "firmware-2023.11",
-            "setpoints": "data/flight230_validation.csv",
+            "setpoints": "harness/data/flight230_validation.csv",
         },
         "machine": _machine(),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -183,7 +185,7 @@ def run(args: argparse.Namespace) -> dict:
     with tempfile.TemporaryDirectory(prefix="cfsim_bench_") as tmp:
         fmus: dict[str, dict[str, Path]] = {}
         if "fmi" in selected:
-            built = ensure_built()
+            built = ensure_built(fmu_cache_dir())
             fmus["fmi"] = {"plant": built["CrazyfliePlant"], "controller": built["CrazyflieController"]}
         if "floor" in selected:
             fmus["floor"] = build_floor(Path(tmp))

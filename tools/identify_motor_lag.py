@@ -5,9 +5,9 @@ Usage, from the repository root with the package installed (`pip install -e .`):
     python -m tools.identify_motor_lag
 It prints the fit of each log and the joint fit that params.py's TAU_MOTOR_IDENTIFIED holds.
 
-Data: data/motor_pitch_oscillation_20s.csv (20 s aggressive pitch manoeuvre) and
-data/motor_step_test_0p5s.csv (0.5 s around an x-setpoint step), both at 100 Hz, from the paper's repository
-(data/README.md). Their pitch rate is in rad/s with positive nose up: its integral is the logged pitch
+Data: harness/data/motor_pitch_oscillation_20s.csv (20 s aggressive pitch manoeuvre) and
+harness/data/motor_step_test_0p5s.csv (0.5 s around an x-setpoint step), both at 100 Hz, from the paper's repository
+(harness/data/README.md). Their pitch rate is in rad/s with positive nose up: its integral is the logged pitch
 (slope 57.3 deg/rad), and it falls when the rear motors M2 + M3 speed up; the body rate of this model (pitch
 > 0 nose down) is its negative.
 
@@ -148,9 +148,10 @@ def fit_joint(logs: list[tuple[np.ndarray, np.ndarray, np.ndarray]], taus: np.nd
 
 
 def main() -> None:
-    data = Path(__file__).resolve().parents[1] / "data"
+    from harness.resources import data_file
+
     names = ("motor_pitch_oscillation_20s.csv", "motor_step_test_0p5s.csv")
-    logs = [load_log(data / name) for name in names]
+    logs = [load_log(data_file(name)) for name in names]
     for name, (t, pwm, q) in zip(names, logs, strict=True):
         for gyro_filter in (True, False):
             fit = fit_lag(t, pwm, q, gyro_filter=gyro_filter)
