@@ -6,10 +6,10 @@ Usage, from the repository root with the package installed (`pip install -e .`):
 It prints the fit of each log and the joint fit that params.py's TAU_MOTOR_IDENTIFIED holds.
 
 Data: harness/data/motor_pitch_oscillation_20s.csv (20 s aggressive pitch manoeuvre) and
-harness/data/motor_step_test_0p5s.csv (0.5 s around an x-setpoint step), both at 100 Hz, from the paper's repository
-(harness/data/README.md). Their pitch rate is in rad/s with positive nose up: its integral is the logged pitch
-(slope 57.3 deg/rad), and it falls when the rear motors M2 + M3 speed up; the body rate of this model (pitch
-> 0 nose down) is its negative.
+harness/data/motor_step_test_0p5s.csv (0.5 s around an x-setpoint step), both at 100 Hz, from the paper's
+repository (harness/data/README.md). Their pitch rate is in rad/s with positive nose up: its integral is the
+logged pitch (slope 57.3 deg/rad), and it falls when the rear motors M2 + M3 speed up; the body rate of this
+model (pitch > 0 nose down) is its negative.
 
 Method (equation error on the pitch axis):
 1. PWM is interpolated linearly to 1 kHz and mapped to rotor speed by eq. (13); each speed goes through the
