@@ -404,6 +404,12 @@ def _wrap(d: np.ndarray, period: float) -> np.ndarray:
     return (d + period / 2) % period - period / 2
 
 
+def _mean_offset(d: np.ndarray, period: float) -> float:
+    """The mean of times modulo the period, taken on the circle: offsets of 4 and 6 ms at 10 ms give 5."""
+    angle = 2.0 * np.pi * np.mod(d, period) / period
+    return float(period * np.arctan2(np.sin(angle).mean(), np.cos(angle).mean()) / (2.0 * np.pi))
+
+
 @dataclass
 class _Source:
     column: str
@@ -460,7 +466,8 @@ def _merge(
         key=lambda b: (sum(by_column[c].block is b for c in require if c in by_column), b.t_ms.size),
     )
     period = max(1.0, float(round(base.period_ms)))
-    phase = base.t_ms[0] + float(np.median(_wrap(base.t_ms - base.t_ms[0], period)))
+    # whole ms, like the firmware's ticks and the simulation's samples
+    phase = base.t_ms[0] + round(_mean_offset(base.t_ms - base.t_ms[0], period))
     start = max(b.t_ms[0] for b in required_blocks)
     end = min(b.t_ms[-1] for b in required_blocks)
     if end < start:
@@ -543,7 +550,7 @@ def _phase_shift(b: _Block, phase: float, period: float) -> float:
     """The block's median offset to the grid if it runs at the grid's rate, else 0 (no per-sample match)."""
     if abs(b.period_ms - period) > RATE_TOLERANCE * period:
         return 0.0
-    return float(np.median(_wrap(b.t_ms - phase, period)))
+    return float(round(_mean_offset(b.t_ms - phase, period)))  # whole ms: the ticks' resolution
 
 
 def _resample(

@@ -68,9 +68,17 @@ def write_block(
 
 
 def write_cfclient_session(
-    out: Path, ref, rows: slice = slice(None), drop: dict[str, list[int]] | None = None, seed: int = 7
+    out: Path,
+    ref,
+    rows: slice = slice(None),
+    drop: dict[str, list[int]] | None = None,
+    seed: int = 7,
+    offset_ms: dict[str, int] | None = None,
 ) -> Path:
-    """The shipped blocks as cfclient writes them, with +-2 ms jitter per block and row."""
+    """The shipped blocks as cfclient writes them, with +-2 ms jitter per block and row.
+
+    ``offset_ms`` delays a block's timer against the others (blocks are started one after another).
+    """
     rng = np.random.default_rng(seed)
     out.mkdir(parents=True, exist_ok=True)
     index = np.arange(len(ref))[rows]
@@ -79,7 +87,7 @@ def write_cfclient_session(
         names = [n for n, _ in block.variables if n in FIRMWARE_TO_FILE]
         if not names:
             continue  # velocity and vbat were not logged on the paper's flight
-        t_ms = nominal + rng.integers(-2, 3, size=nominal.size)
+        t_ms = nominal + rng.integers(-2, 3, size=nominal.size) + (offset_ms or {}).get(block.name, 0)
         keep = np.setdiff1d(index, (drop or {}).get(block.name, []))
         write_block(out / f"cfsim-{block.name}-20261215T10-00-00.csv", ref, names, keep, t_ms)
     return out
@@ -128,6 +136,15 @@ def test_dropped_motor_packets_hold_the_previous_command(merged, ref):
         expected[kept == row] = ref["m1_pwm"][row - 1 if row != 1001 else 999]
     np.testing.assert_array_equal(merged["m1_pwm"], expected)
     assert any("3 of 23008 packets missing" in n for n in merged.notes)
+
+
+def test_a_block_started_late_keeps_one_sample_per_grid_point(tmp_path, ref):
+    # its samples fall 2..6 ms after the grid: at 6 ms the nearest raw timestamp is the previous sample's
+    session = write_cfclient_session(tmp_path / "s", ref, rows=slice(0, 2000), offset_ms={"motors_gyro": 4})
+    log = read_flight_log(session)
+    np.testing.assert_array_equal(log["m2_pwm"], ref["m2_pwm"][:2000])
+    offset, jitter = log.timing[next(session.glob("cfsim-motors_gyro-*.csv")).name]
+    assert abs(offset - 4.0) <= 0.5 and jitter <= 2.5
 
 
 def test_a_dropped_pose_packet_leaves_the_sample_out(merged):
