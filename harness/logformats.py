@@ -269,13 +269,8 @@ def _read_project(table: _Csv, require: Sequence[str]) -> FlightLog:
         except FlightLogError:
             notes.append(f"column {name} is not numeric; ignored")
     t = columns["t_s"]
+    _require_increasing(table.path, "t_s", t, table.lines, "s")
     steps = np.diff(t)
-    if np.any(steps <= 0):
-        k = int(np.flatnonzero(steps <= 0)[0]) + 1
-        raise FlightLogError(
-            f"{table.path}: row {table.lines[k]}, column t_s: {t[k]:g} s does not follow {t[k - 1]:g} s "
-            "(times must increase strictly)"
-        )
     if t[0] < 0:
         raise FlightLogError(
             f"{table.path}: row {table.lines[0]}, column t_s: {t[0]:g} s; times must be >= 0"
@@ -375,21 +370,24 @@ def _blocks_of(table: _Csv, notes: list[str]) -> tuple[list[_Block], bool]:
     return blocks, cfclient
 
 
+def _require_increasing(path: Path, column: str, t: np.ndarray, lines: Sequence[int], unit: str) -> None:
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if back.size:
+        k = int(back[0]) + 1
+        raise FlightLogError(
+            f"{path}: row {lines[k]}, column {column}: time goes from {t[k - 1]:g} {unit} to {t[k]:g} {unit} "
+            "(it must increase strictly)"
+        )
+
+
 def _checked_time(
     table: _Csv, column: str, t_ms: np.ndarray, lines: list[int], notes: list[str]
 ) -> np.ndarray:
-    steps = np.diff(t_ms)
-    wraps = steps < -TICK_WRAP_MS / 2  # the 24-bit tick count rolled over, not time going back
+    wraps = np.diff(t_ms) < -TICK_WRAP_MS / 2  # the 24-bit tick count rolled over, not time going back
     if wraps.any():
         t_ms = t_ms + TICK_WRAP_MS * np.concatenate(([0], np.cumsum(wraps)))
-        steps = np.diff(t_ms)
         notes.append(f"{table.path.name}: the 24-bit firmware tick count wrapped {int(wraps.sum())} time(s)")
-    if np.any(steps <= 0):
-        k = int(np.flatnonzero(steps <= 0)[0]) + 1
-        raise FlightLogError(
-            f"{table.path}: row {lines[k]}, column {column}: time goes from {t_ms[k - 1]:g} ms to "
-            f"{t_ms[k]:g} ms (it must increase strictly)"
-        )
+    _require_increasing(table.path, column, t_ms, lines, "ms")
     if t_ms.size < 2:
         raise FlightLogError(
             f"{table.path}: row {lines[0]}, column {column}: a log block needs 2 rows or more"
