@@ -107,6 +107,7 @@ SIGNALS: tuple[tuple[str, str, tuple[tuple[str, float], ...]], ...] = (
 )
 _KNOWN_SOURCES = {name for _, _, sources in SIGNALS for name, _ in sources}
 _PROJECT_COLUMNS = ("t_s", *FLIGHT_COLUMNS, *OPTIONAL_COLUMNS)
+_FIRMWARE_SOURCES = _KNOWN_SOURCES - set(_PROJECT_COLUMNS)
 _TIME_COLUMNS = {
     "timestamp": 1.0,
     "timestamp_ms": 1.0,
@@ -197,21 +198,39 @@ class _Csv:
         return values, empty
 
 
-def _read_csv(path: Path) -> _Csv:
+def _text(path: Path, limit: int | None = None) -> str:
     try:
-        raw = path.read_bytes()
+        with path.open("rb") as fh:
+            raw = fh.read(-1 if limit is None else limit)
     except OSError as exc:
         raise FlightLogError(f"{path}: cannot read the file ({exc.strerror or exc})") from None
     if raw.startswith((b"\xff\xfe", b"\xfe\xff")):  # Excel's "Unicode text"
-        text = raw.decode("utf-16")
+        text = raw.decode("utf-16", errors="ignore" if limit else "strict")
     else:
         try:
             text = raw.decode("utf-8-sig")  # utf-8-sig: a BOM (Excel's "CSV UTF-8") is not part of the header
         except UnicodeDecodeError as exc:
             row = raw.count(b"\n", 0, exc.start) + 1
+            if limit is not None and exc.start >= len(raw) - 4:  # a character cut by the limit
+                return raw[: exc.start].decode("utf-8-sig")
             raise FlightLogError(
                 f"{path}: row {row}: not UTF-8 text (byte 0x{raw[exc.start]:02x}); save the file as CSV UTF-8"
             ) from None
+    return text
+
+
+def _header_of(path: Path) -> list[str]:
+    first = _text(path, limit=1 << 16).split("\n", 1)[0]
+    delimiter = max((",", ";", "\t"), key=first.count)
+    return [h.strip() for h in first.split(delimiter)]
+
+
+def _is_project(header: Sequence[str]) -> bool:
+    return "t_s" in header and not any(h in _FIRMWARE_SOURCES for h in header)
+
+
+def _read_csv(path: Path) -> _Csv:
+    text = _text(path)
     first = text.split("\n", 1)[0]
     if not first.strip():
         raise FlightLogError(f"{path}: row 1: the file is empty (no header)")
@@ -600,6 +619,21 @@ def _expand(paths: Path | str | Iterable[Path | str]) -> list[Path]:
     return out
 
 
+def split_flights(paths: Path | str | Iterable[Path | str]) -> list[list[Path]]:
+    """Group log paths into flights: a directory is one flight (a cfclient session), a project-format CSV
+    is one flight, and firmware-named files given one by one are one flight per directory they sit in."""
+    flights: dict[Path, list[Path]] = {}
+    items = [paths] if isinstance(paths, (str, Path)) else list(paths)
+    for item in map(Path, items):
+        if item.is_dir():
+            flights[item] = [item]
+        elif _is_project(_header_of(item)):
+            flights[item] = [item]
+        else:
+            flights.setdefault(item.parent, []).append(item)
+    return list(flights.values())
+
+
 def read_flight_log(
     paths: Path | str | Iterable[Path | str],
     *,
@@ -617,11 +651,7 @@ def read_flight_log(
         raise ValueError(f"align must be 'nearest' or 'linear', not {align!r}")
     files = _expand(paths)
     tables = [_read_csv(p) for p in files]
-    project = [
-        t
-        for t in tables
-        if "t_s" in t.header and not any(h in _KNOWN_SOURCES - set(_PROJECT_COLUMNS) for h in t.header)
-    ]
+    project = [t for t in tables if _is_project(t.header)]
     if project:
         if len(tables) > 1:
             raise FlightLogError(

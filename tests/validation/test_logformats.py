@@ -24,6 +24,7 @@ from harness.logformats import (
     LogAlignmentWarning,
     log_blocks,
     read_flight_log,
+    split_flights,
 )
 
 REPO = Path(__file__).resolve().parents[2]
@@ -413,3 +414,26 @@ def test_a_log_of_the_shipped_blocks_gives_every_column(tmp_path):
     expected = set(FLIGHT_COLUMNS) | set(OPTIONAL_COLUMNS) - {"yaw_rate_sp_dps"}
     assert set(log.columns) == expected | {"t_s"}
     assert log["pitch_deg"][0] == -1.0
+
+
+def test_a_dense_cflib_csv_with_time_in_seconds(tmp_path, ref):
+    names = list(FIRMWARE_TO_FILE)
+    rows = [",".join(["time_s", *names])]
+    for i in range(150):
+        cells = [str(float(ref[FIRMWARE_TO_FILE[n]][i])) for n in names]
+        rows.append(",".join([f"{100.0 + i / 100:.2f}", *cells]))
+    path = tmp_path / "dense.csv"
+    path.write_text("\n".join(rows) + "\n")
+    log = read_flight_log(path)
+    assert log.format == "cflib" and log.t0_ms == 100_000.0
+    np.testing.assert_array_equal(log["pitch_deg"], ref["pitch_deg"][:150])
+    np.testing.assert_allclose(log["t_s"], ref["t_s"][:150], atol=1e-9)
+
+
+def test_split_flights_groups_session_files_and_keeps_project_logs_apart(tmp_path, ref):
+    one = _short_session(tmp_path / "a", ref)
+    two = _short_session(tmp_path / "b", ref)
+    files_two = sorted(two.glob("*.csv"))
+    flights = split_flights([FLIGHT, one, *files_two])
+    assert flights == [[FLIGHT], [one], files_two]
+    assert [len(read_flight_log(f)) for f in flights] == [len(ref), 200, 200]
