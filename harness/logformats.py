@@ -14,7 +14,7 @@ Formats (docs/OWN_FLIGHTS.md says how to record each):
   rows are grouped by which fields they fill. Columns x_sp_m, y_sp_m, z_sp_m, yaw_sp_deg, if present, are
   the setpoint the script sent and take precedence over the logged targets.
 
-Firmware variables (firmware stabilizer.c, controller_pid.c, pm.c, motors; FIRMWARE_SPEC.md §1):
+Firmware variables (firmware stabilizer.c, controller_pid.c, pm.c, motors; FIRMWARE_SPEC.md §2 for the signs):
 stateEstimate.x/y/z (m), stateEstimate.roll/pitch/yaw or stabilizer.roll/pitch/yaw (deg; pitch in the
 legacy sign, positive nose up, negated here to the project's right-handed pitch_deg), ctrltarget.x/y/z (m,
 the position setpoint), controller.yaw (deg, the PID controller's yaw-angle setpoint), motor.m1..m4 (PWM
@@ -24,17 +24,17 @@ the yaw-RATE setpoint (deg/s, setpoint.attitudeRate.yaw), so it becomes yaw_rate
 
 Merging blocks: each block has its own timer, so blocks sampled at the same nominal period arrive a few ms
 apart and some packets are dropped. The reader builds one time grid at the period of the block that
-carries the most required signals (its median sample spacing, whole ms), anchored at that block's median
-phase. With ``align="nearest"`` (default) every value is a logged sample: each block's phase offset to the
-grid is removed and each grid point takes the block's sample within half a period, so the only change is a
-time shift of at most half a period (reported). ``align="linear"`` interpolates continuous signals (pose,
-rates, velocities; angles unwrapped) at the grid times instead. Step-like signals (setpoints, PWM, vbat)
-are always held: a dropped sample takes the previous one, for gaps up to ``max_fill`` samples. A grid point
-where a required continuous signal has no sample is dropped from the table (no pose is invented); optional
-signals become NaN there. Blocks that overlap less than ``MIN_OVERLAP`` of their joint span, run at another
-rate, or lose more than ``MAX_DROP_FRACTION`` of their packets raise a ``LogAlignmentWarning``; every
-decision is also listed in ``FlightLog.notes``. Time: t_s = 0 at the first kept grid point; its firmware
-time is ``FlightLog.t0_ms``.
+carries the most required signals (its median sample spacing, whole ms), anchored at that block's mean
+phase (a circular mean, in whole ms). With ``align="nearest"`` (default) every value is a logged sample:
+each block's phase offset to the grid is removed and each grid point takes the block's sample within half a
+period, so the only change is a time shift of at most half a period (reported in ``FlightLog.timing``).
+``align="linear"`` interpolates continuous signals (pose, rates, velocities; angles unwrapped) at the grid
+times instead. Step-like signals (setpoints, PWM, vbat) are always held: a dropped sample takes the
+previous one, for gaps up to ``max_fill`` samples. A grid point where a required signal still has no sample
+is dropped from the table (no pose is invented); optional signals become NaN there. Blocks that overlap
+less than ``MIN_OVERLAP`` of their joint span, run at another rate, or lose more than ``MAX_DROP_FRACTION``
+of their packets raise a ``LogAlignmentWarning``; every decision is also listed in ``FlightLog.notes``.
+Time: t_s = 0 at the first kept grid point; its firmware time is ``FlightLog.t0_ms``.
 
 Errors are ``FlightLogError`` messages naming the file, the row (the header is row 1) and the column.
 """
