@@ -437,3 +437,16 @@ def test_split_flights_groups_session_files_and_keeps_project_logs_apart(tmp_pat
     flights = split_flights([FLIGHT, one, *files_two])
     assert flights == [[FLIGHT], [one], files_two]
     assert [len(read_flight_log(f)) for f in flights] == [len(ref), 200, 200]
+
+
+def test_validation_scores_the_cfclient_log_as_the_project_log(merged, ref):
+    """The first 5 s through the in-process twin: identical setpoints in, identical RMSE out."""
+    from harness.validation import CONFIGURATIONS, fly_configuration, rmse_against_log
+
+    config = CONFIGURATIONS["firmware-2023.11"]
+    scores = []
+    for log in (ref, merged):
+        result = fly_configuration(config, log, path="direct", duration_ms=5000, progress=False)
+        scores.append(rmse_against_log(result, log))
+    assert scores[0] == scores[1]
+    assert scores[0]["z_cm"] > 0.0
