@@ -439,14 +439,18 @@ def test_split_flights_groups_session_files_and_keeps_project_logs_apart(tmp_pat
     assert [len(read_flight_log(f)) for f in flights] == [len(ref), 200, 200]
 
 
-def test_validation_scores_the_cfclient_log_as_the_project_log(merged, ref):
-    """The first 5 s through the in-process twin: identical setpoints in, identical RMSE out."""
+def test_validation_scores_the_cfclient_log_as_the_project_log(tmp_path, ref):
+    """The first 12.5 s (hover, then the x step at 10 s) through the in-process twin: same RMSE."""
+    from harness.flightlog import Table
     from harness.validation import CONFIGURATIONS, fly_configuration, rmse_against_log
 
+    merged = read_flight_log(write_cfclient_session(tmp_path / "s", ref, rows=slice(0, 1300)))
     config = CONFIGURATIONS["firmware-2023.11"]
     scores = []
     for log in (ref, merged):
-        result = fly_configuration(config, log, path="direct", duration_ms=5000, progress=False)
+        result = fly_configuration(config, log, path="direct", duration_ms=12_500, progress=False)
         scores.append(rmse_against_log(result, log))
     assert scores[0] == scores[1]
-    assert scores[0]["z_cm"] > 0.0
+    # the window is one where the pitch sign matters: against the legacy sign the score would differ
+    legacy = Table(ref.path, {**ref.columns, "pitch_deg": ref["pitch_cf_deg"]})
+    assert abs(rmse_against_log(result, legacy)["pitch_deg"] - scores[1]["pitch_deg"]) > 0.1
