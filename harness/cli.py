@@ -169,6 +169,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("check", help="FMI compliance gate of the FMUs (harness.compliance)", add_help=False)
 
     sub.add_parser("bench", help="co-simulation benchmark (benchmarks/bench_cosim.py; `cfsim bench -h`)")
+
+    from harness.sweep.cli import add_sweep_parser
+
+    add_sweep_parser(sub)
     return parser
 
 

@@ -1,0 +1,122 @@
+"""Sweeps and Monte Carlo: many flights of one spec, on local cores or a Dask cluster, to a Parquet table.
+
+`run_sweep(spec)` is the one entry point (the CLI's `cfsim sweep` is a shell over it): parse and check the
+spec against the FMUs, skip the flights already stored in `out`, fly the rest on the chosen executor, store
+each as it finishes, and return the table (one row per flight, design order) as a pandas DataFrame.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from harness.sweep.spec import SpecError, SweepSpec, load_spec
+
+__all__ = ["SpecError", "SweepSpec", "load_spec", "prepare", "run_sweep"]
+
+
+def _fmu_entry(path: Path) -> tuple[str, str, bytes]:
+    data = path.read_bytes()
+    return path.name, hashlib.sha256(data).hexdigest(), data
+
+
+def prepare(
+    spec: SweepSpec | str | Path, plant: str | Path | None = None, controller: str | Path | None = None
+):
+    """The spec, its checked flights and the FlightContext, without flying anything."""
+    from harness.flightlog import load_flight_log
+    from harness.setpoints import default_scenario, load_setpoints, schedule_from_table
+    from harness.sweep.flight import FlightContext
+    from harness.sweep.fmu_params import check_names, checked_flights, read_catalog
+
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    if plant is None or controller is None:
+        from harness.fmu_build import ensure_built
+
+        built = ensure_built()
+        plant = plant or built["CrazyfliePlant"]
+        controller = controller or built["CrazyflieController"]
+    catalog = read_catalog(plant, controller)
+    check_names([*spec.fixed, *spec.varied_names], catalog, spec.source)
+    flights = checked_flights(spec.flights(), catalog, spec.source, spec.digest())
+    log = None
+    if spec.log is not None:
+        log = load_flight_log(spec.log)
+        schedule, end_ms = schedule_from_table(log, spec.log.name), round(float(log["t_s"][-1]) * 1000.0)
+    elif spec.setpoints is not None:
+        schedule, end_ms = load_setpoints(spec.setpoints)
+    else:
+        schedule, end_ms = default_scenario()
+    duration_s = spec.duration_s if spec.duration_s is not None else end_ms / 1000.0
+    fmus = {"plant": _fmu_entry(Path(plant)), "controller": _fmu_entry(Path(controller))}
+    ctx = FlightContext(fmus, schedule, duration_s, log, plant_model=catalog.models["plant"])
+    return spec, flights, catalog, ctx
+
+
+def run_sweep(
+    spec: SweepSpec | str | Path,
+    *,
+    out: str | Path | None = None,
+    engine: str = "fmi",
+    jobs: int | None = None,
+    dask_local: int | None = None,
+    scheduler: str | None = None,
+    keep_trajectories: bool = False,
+    progress: bool | None = None,
+    plant: str | Path | None = None,
+    controller: str | Path | None = None,
+) -> Any:
+    """Fly every flight of `spec` not yet in `out` (a temporary directory when None); return the table.
+
+    Executors: local processes (`jobs`, default one per core), a Dask LocalCluster (`dask_local` workers) or
+    an existing Dask cluster (`scheduler`, tcp://HOST:PORT). Ctrl-C stops the workers and re-raises
+    KeyboardInterrupt with every finished flight stored.
+    """
+    from dataclasses import replace
+
+    from harness.sweep.engines import check_engine, run_dask, run_local
+    from harness.sweep.progress import SweepProgress
+    from harness.sweep.store import SweepStore
+
+    check_engine(engine)
+    if dask_local is not None and scheduler is not None:
+        raise ValueError("give --dask-local or --scheduler, not both")
+    if dask_local is not None and dask_local < 1:
+        raise ValueError(f"--dask-local needs a number of workers >= 1, got {dask_local}")
+    spec, flights, catalog, ctx = prepare(spec, plant, controller)
+    ctx = replace(ctx, keep_trajectories=keep_trajectories)
+    with tempfile.TemporaryDirectory(prefix="cfsim-sweep-") as tmp:
+        store = SweepStore(out if out is not None else tmp)
+        done = store.open(spec, flights, {role: entry[1] for role, entry in ctx.fmus.items()})
+        todo = [f for f in flights if f.flight_id not in done]
+        by_id = {f.flight_id: f for f in todo}
+        tasks = []
+        for f in todo:
+            plant_params, ctrl_params = catalog.split(f.params)
+            tasks.append(
+                {"flight_id": f.flight_id, "plant_params": plant_params, "controller_params": ctrl_params}
+            )
+        meter = SweepProgress(len(flights), len(flights) - len(todo), progress)
+
+        def on_result(result: dict[str, Any]) -> None:
+            store.write(by_id[result["row"]["flight_id"]], result)
+            meter.update(result["row"]["status"] == "completed")
+
+        try:
+            if tasks and (dask_local is not None or scheduler is not None):
+                run_dask(ctx, tasks, on_result, local_workers=dask_local, scheduler=scheduler)
+            elif tasks:
+                run_local(ctx, tasks, on_result, jobs)
+        except KeyboardInterrupt:
+            meter.close()
+            print(
+                f"sweep: interrupted; {meter.skipped + meter.done} of {len(flights)} flights stored",
+                file=sys.stderr,
+            )
+            raise
+        meter.close()
+        return store.compact()

@@ -1,0 +1,119 @@
+"""Where the flights of a sweep run: local processes (default), a Dask LocalCluster, or a Dask scheduler.
+
+Every executor takes the same FlightContext and task dicts and hands each finished flight's result to
+`on_result` in the parent as soon as it arrives, which stores it; nothing is kept only in memory. The
+scheduling, and the retry of a dead Dask worker's flights, are the executor's own (no scheduler is written
+here). Ctrl-C cancels what has not started, stops the workers and re-raises KeyboardInterrupt.
+
+`engine` is what flies one flight: "fmi" (harness.run.run_flight through the FMUs). "batched" is reserved
+for harness.batch.run_batch, which flies many flights in one process; it is not wired to sweeps yet.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import os
+import signal
+from collections.abc import Callable
+from typing import Any
+
+from harness.sweep.flight import FlightContext, failed_row, fly
+
+ENGINES = ("fmi", "batched")
+OnResult = Callable[[dict[str, Any]], None]
+
+_CONTEXT: FlightContext | None = None
+
+
+def cpu_count() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def check_engine(engine: str) -> None:
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine '{engine}'; choose one of {', '.join(ENGINES)}")
+    if engine == "batched":
+        # TODO(lead): route sweeps through harness.batch.run_batch once it exists: group the tasks into
+        # batches and call it inside the executor's task function instead of flight.fly.
+        raise ValueError(
+            "engine 'batched' is not available for sweeps yet (it needs harness.batch.run_batch); "
+            "use --engine fmi"
+        )
+
+
+def _init_local(ctx: FlightContext) -> None:
+    global _CONTEXT
+    _CONTEXT = ctx
+    # Ctrl-C reaches the whole process group; only the parent acts on it, and it stops the workers itself.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _fly_local(task: dict[str, Any]) -> dict[str, Any]:
+    return fly(_CONTEXT, task)
+
+
+def run_local(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResult, jobs: int | None) -> None:
+    """One process per core (or `jobs`), each a fresh interpreter (spawn: no FMU state through fork)."""
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    jobs = max(1, min(jobs or cpu_count(), len(tasks)))
+    pool = ProcessPoolExecutor(
+        jobs, mp_context=mp.get_context("spawn"), initializer=_init_local, initargs=(ctx,)
+    )
+    try:
+        pending = {pool.submit(_fly_local, task) for task in tasks}
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                on_result(fut.result())
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        # The executor has no public way to stop a running task; its worker processes are ours to end.
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.terminate()
+        raise
+    pool.shutdown()
+
+
+def run_dask(
+    ctx: FlightContext,
+    tasks: list[dict[str, Any]],
+    on_result: OnResult,
+    *,
+    local_workers: int | None = None,
+    scheduler: str | None = None,
+) -> None:
+    """On a Dask cluster: an existing one (`scheduler`, tcp://HOST:PORT) or a LocalCluster of N processes.
+
+    The context (FMU bytes included) is scattered to every worker once; a worker that dies has its flights
+    rescheduled by Dask. A flight Dask gives up on (KilledWorker after its allowed failures) is a row too.
+    """
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(
+            n_workers=local_workers or cpu_count(), threads_per_worker=1, processes=True,
+            dashboard_address=None, silence_logs=logging.ERROR,
+        )  # fmt: skip
+    client = Client(cluster if cluster is not None else scheduler)
+    futures = []
+    try:
+        ctx_future = client.scatter(ctx, broadcast=True, hash=False)
+        futures = [client.submit(fly, ctx_future, t, key=f"cfsim-flight-{t['flight_id']}") for t in tasks]
+        by_key = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+        for fut in as_completed(futures):
+            try:
+                result = fut.result()
+            except Exception as exc:  # whatever Dask raises for this flight ends only the flight
+                row = failed_row(ctx, by_key[fut.key]["flight_id"], f"{type(exc).__name__}: {exc}")
+                result = {"row": row, "trajectory": None}
+            on_result(result)
+            fut.release()
+    finally:
+        if futures:
+            client.cancel(futures)
+        client.close()
+        if cluster is not None:
+            cluster.close()
