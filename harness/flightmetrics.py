@@ -104,13 +104,19 @@ def step_response(t: np.ndarray, y: np.ndarray, start: float, target: float, cha
     return StepResponse(channel, t0, start, target, rise, overshoot, float(t[peak_i]) - t0, settling)
 
 
+def _wrap(angle):
+    """To [-pi, pi]."""
+    return np.angle(np.exp(1j * np.asarray(angle)))
+
+
 def step_responses(result: FlightResult) -> list[StepResponse]:
     t = result["t_s"]
     out = []
     for ch, i, end, before, after in find_steps(result):
         y = result[ch]
-        if ch == "yaw":  # the response follows the setpoint the short way round
-            y = before + np.angle(np.exp(1j * (y - before)))
+        if ch == "yaw":  # the controller turns the short way round: so do the step and the response
+            after = before + _wrap(after - before)
+            y = before + _wrap(y - before)
         out.append(step_response(t[i:end], y[i:end], before, after, ch))
     return out
 

@@ -68,9 +68,11 @@ def run_local(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResu
             for fut in done:
                 on_result(fut.result())
     except BaseException:
+        # The executor has no public way to stop a running task; its worker processes are ours to end
+        # (taken before shutdown, which forgets them).
+        workers = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
-        # The executor has no public way to stop a running task; its worker processes are ours to end.
-        for proc in list(getattr(pool, "_processes", {}).values()):
+        for proc in workers:
             proc.terminate()
         raise
     pool.shutdown()

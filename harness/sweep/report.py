@@ -92,8 +92,9 @@ def _histograms(table, manifest: dict[str, Any], metric: str, out: Path) -> list
                 ax.hist(values, bins=min(30, max(5, len(values) // 4)), alpha=0.6, label=scenario)
         ax.set_xlabel(name)
         ax.set_ylabel("flights")
-    if len(manifest["scenarios"]) > 1:
-        axes[0][0].legend(fontsize=7)
+    labelled = [ax for ax in axes[0] if ax.get_legend_handles_labels()[0]]
+    if len(manifest["scenarios"]) > 1 and labelled:
+        labelled[0].legend(fontsize=7)
     fig.suptitle(f"completed flights ({len(done)} of {len(table)})", fontsize=9)
     fig.tight_layout()
     path = out / f"histograms_{_slug(metric)}.png"
