@@ -1,4 +1,4 @@
-"""Fixtures of the sweep tests: a small grid spec (4 flights of 2 s) and its uninterrupted local-engine run."""
+"""Fixtures of the sweep tests: a small grid spec (4 flights of 2 s) and its uninterrupted local run."""
 
 from __future__ import annotations
 

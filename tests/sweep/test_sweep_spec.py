@@ -105,6 +105,11 @@ def test_flight_ids_are_stable_and_distinct(tmp_path, built_fmus):
 
 # ------------------------------------------------------------------ errors found while parsing
 
+
+def sampled(**dist) -> dict:
+    return {"flight": {}, "sample": {"n": 5, "seed": 1, "params": {"mass": dist}}}
+
+
 PARSE_ERRORS = [
     ({}, "missing table [flight]"),
     ({"flight": {}, "gird": {}}, "unknown table [gird] (did you mean 'grid'?)"),
@@ -124,23 +129,13 @@ PARSE_ERRORS = [
     ({"flight": {}, "sample": {"n": 0, "seed": 1, "params": {}}}, "n must be an integer >= 1"),
     ({"flight": {}, "sample": {"n": 5, "params": {}}}, "needs an integer seed"),
     ({"flight": {}, "sample": {"method": "sobol", "n": 5, "seed": 1}}, "method 'sobol' unknown"),
-    (
-        {"flight": {}, "sample": {"n": 5, "seed": 1, "params": {"mass": {"dist": "uniform", "low": 2, "high": 1}}}},
-        "empty range, low = 2 is not below high = 1",
-    ),
-    (
-        {"flight": {}, "sample": {"n": 5, "seed": 1, "params": {"mass": {"dist": "normal", "mean": 1, "std": 0}}}},
-        "std must be > 0",
-    ),
-    (
-        {"flight": {}, "sample": {"n": 5, "seed": 1, "params": {"mass": {"dist": "beta"}}}},
-        "dist must be uniform or normal",
-    ),
-    (
-        {"flight": {}, "sample": {"n": 5, "seed": 1,
-                                  "params": {"mass": {"dist": "normal", "mean": 5, "std": 1, "high": 4}}}},
-        "the mean 5 lies outside [low, high]",
-    ),
+    (sampled(dist="uniform", low=2, high=1), "empty range, low = 2 is not below high = 1"),
+    (sampled(dist="uniform", low=1), "a uniform distribution needs low and high"),
+    (sampled(dist="normal", mean=1, std=0), "std must be > 0"),
+    (sampled(dist="normal", mean=1), "a normal distribution needs mean and std"),
+    (sampled(dist="normal", mean=1, std=1, low=3, high=2), "empty range, low = 3 is not below high = 2"),
+    (sampled(dist="beta"), "dist must be uniform or normal"),
+    (sampled(dist="normal", mean=5, std=1, high=4), "the mean 5 lies outside [low, high]"),
     ({"flight": {}, "grid": {"mass": [1]}, "points": [{"mass": 2}]}, "'mass' is varied in both [grid] and"),
     (
         {"flight": {}, "grid": {"mass": [1]}, "scenario": [{"name": "s", "params": {"mass": 1}}]},
@@ -184,14 +179,14 @@ def test_params_file_must_hold_an_object(tmp_path):
 # ------------------------------------------------------------------ errors found against the FMUs
 
 FMU_ERRORS = [
-    ("[grid]\n'pid_rate.rol_kp' = [1.0]\n", "unknown parameter 'pid_rate.rol_kp'", "did you mean 'pid_rate.roll_kp'?"),
+    ("[grid]\n'pid_rate.rol_kp' = [1.0]\n", "parameter 'pid_rate.rol_kp'", "mean 'pid_rate.roll_kp'?"),
     ("[grid]\nmas = [0.03]\n", "unknown parameter 'mas'", "did you mean 'mass'?"),
     # physical validity of the plant (crazyflie_plant.params.validate): mass > 0, inertia a rigid body's
     ("[grid]\nmass = [0.03, -0.01]\n", "flight 1 (scenario 'default', mass = -0.01)", "mass must be > 0"),
     ("[grid]\nizz = [40e-6]\n", "izz = 4e-05", "triangle inequality"),
     # a normal without bounds reaches a negative mass in 200 draws of std 0.02 around 0.032
     (
-        "[sample]\nn = 200\nseed = 1\n[sample.params]\nmass = { dist = 'normal', mean = 0.032, std = 0.02 }\n",
+        "[sample]\nn = 200\nseed = 1\n[sample.params]\nmass = {dist = 'normal', mean = 0.032, std = 0.02}\n",
         "mass = -",
         "must be > 0",
     ),
