@@ -45,20 +45,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ValueError("cfsim sweep needs --out DIR (where the rows go, and where a re-run resumes)")
     from harness.sweep import run_sweep
 
-    table = run_sweep(
-        args.spec,
-        out=args.out,
-        engine=args.engine,
-        jobs=args.jobs,
-        dask_local=args.dask_local,
-        scheduler=args.scheduler,
-        keep_trajectories=args.keep_trajectories,
-        progress=False if args.quiet else None,
-    )
+    # the options keep run_sweep's names, so they pass straight through
+    options = {
+        k: getattr(args, k) for k in ("engine", "jobs", "dask_local", "scheduler", "keep_trajectories")
+    }
+    table = run_sweep(args.spec, out=args.out, progress=False if args.quiet else None, **options)
     counts = table["status"].value_counts().to_dict() if len(table) else {}
     summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
     print(f"{len(table)} flights in {args.out}/results.parquet ({summary or 'none'})")
-    return 0 if counts.get("completed", 0) == len(table) else 1
+    return 0  # a flight that diverged or failed is a result (a row), not a failure of the sweep
 
 
 def main(argv: list[str] | None = None) -> int:

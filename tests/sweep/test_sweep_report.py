@@ -79,3 +79,13 @@ def test_unknown_metric_names_the_nearest(local_run, capsys):
     out, _ = local_run
     assert main(["sweep", "report", str(out), "--metric", "max_tilt"]) == 2
     assert "did you mean 'max_tilt_deg'?" in capsys.readouterr().err
+
+
+def test_cli_sweep_resumes_and_exits_0_although_a_flight_diverged(local_run, small_spec, tmp_path, capsys):
+    import shutil
+
+    out, _ = local_run
+    shutil.copytree(out, tmp_path / "out")
+    assert main(["sweep", str(small_spec), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "4 flights in" in printed and "(3 completed, 1 diverged)" in printed
