@@ -53,29 +53,66 @@ def _fly_local(task: dict[str, Any]) -> dict[str, Any]:
     return fly(_CONTEXT, task)
 
 
-def run_local(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResult, jobs: int | None) -> None:
-    """One process per core (or `jobs`), each a fresh interpreter (spawn: no FMU state through fork)."""
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+def _stop(pool) -> None:
+    # The executor has no public way to stop a running task; its worker processes are ours to end (taken
+    # before shutdown, which forgets them).
+    workers = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in workers:
+        proc.terminate()
 
-    jobs = max(1, min(jobs or cpu_count(), len(tasks)))
+
+def _fly_on_pool(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResult, jobs: int):
+    """Fly tasks with at most `jobs` in flight, so that when a worker dies the flights it may have been flying
+    are known: return (those flights, the ones not started) then, or ([], []) when all are done."""
+    from collections import deque
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
     pool = ProcessPoolExecutor(
         jobs, mp_context=mp.get_context("spawn"), initializer=_init_local, initargs=(ctx,)
     )
+    queue, running = deque(tasks), {}
     try:
-        pending = {pool.submit(_fly_local, task) for task in tasks}
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+        while queue or running:
+            while queue and len(running) < jobs:
+                task = queue.popleft()
+                running[pool.submit(_fly_local, task)] = task
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            broken = []
             for fut in done:
-                on_result(fut.result())
+                task = running.pop(fut)
+                try:
+                    result = fut.result()
+                except BrokenProcessPool:
+                    broken.append(task)
+                    continue
+                on_result(result)
+            if broken:
+                _stop(pool)
+                return [*broken, *running.values()], list(queue)
     except BaseException:
-        # The executor has no public way to stop a running task; its worker processes are ours to end
-        # (taken before shutdown, which forgets them).
-        workers = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for proc in workers:
-            proc.terminate()
+        _stop(pool)
         raise
     pool.shutdown()
+    return [], []
+
+
+def run_local(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResult, jobs: int | None) -> None:
+    """One process per core (or `jobs`), each a fresh interpreter (spawn: no FMU state through fork).
+
+    A worker that dies (a crash inside an FMU, the OOM killer) breaks the pool and every flight in flight with
+    it: those are flown again one at a time, so the one that kills its worker alone becomes an error row and
+    the others their own rows; the rest of the sweep goes on in a new pool.
+    """
+    jobs = max(1, min(jobs or cpu_count(), len(tasks)))
+    todo = list(tasks)
+    while todo:
+        suspects, todo = _fly_on_pool(ctx, todo, on_result, jobs)
+        for task in suspects:
+            if _fly_on_pool(ctx, [task], on_result, 1)[0]:
+                message = "the worker process died while flying this flight (also when flown alone)"
+                on_result({"row": failed_row(ctx, task["flight_id"], message), "trajectory": None})
 
 
 def run_dask(

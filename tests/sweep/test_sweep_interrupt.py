@@ -129,3 +129,33 @@ def test_a_killed_dask_worker_has_its_flights_flown_elsewhere_exactly_once(tmp_p
     assert list(table["index"]) == list(range(8))
     assert set(table["status"]) == {"completed"}
     assert len(list((out / "parts").glob("*.parquet"))) == 8
+
+
+def test_a_killed_local_worker_breaks_no_flight(tmp_path):
+    """The OOM killer or a crash inside an FMU ends a worker process: its flight is flown again, alone."""
+    import psutil
+
+    spec = write_spec(tmp_path, duration=2.0, kp="[150.0, 200.0, 250.0]")  # 6 flights
+    out = tmp_path / "out"
+    result: dict = {}
+
+    def sweep() -> None:
+        try:
+            result["table"] = run_sweep(spec, out=out, jobs=2, progress=False)
+        except BaseException as exc:  # handed to the test thread below
+            result["error"] = exc
+
+    thread = threading.Thread(target=sweep)
+    thread.start()
+    done_at_kill = wait_for_parts(out, 1)
+    workers = [
+        p for p in psutil.Process().children(recursive=True) if "spawn_main" in " ".join(p.cmdline())
+    ]  # the pool's workers (not multiprocessing's resource tracker)
+    assert workers, "no worker process found"
+    workers[0].kill()
+    thread.join(timeout=300)
+    assert "error" not in result, result.get("error")
+    assert done_at_kill < 6, "the sweep finished before a worker could be killed"
+    table = result["table"]
+    assert list(table["index"]) == list(range(6)) and table["flight_id"].is_unique
+    assert set(table["status"]) == {"completed"}
