@@ -13,7 +13,10 @@ machine's load hits every case alike:
 The two sizes split a sweep's wall time into a fixed start-up cost and a cost per flight (the slope), so the
 figures hold for sweeps of any size. Throughput is flights per minute; the speed-up is 2 workers over 1
 (target >= 1.8); the per-flight overhead is the 1-worker sweep's time per flight over bare (target <= 5 %).
-Both are given for the whole --flights sweep and for the slope. Speed is measured, never asserted.
+Both are given for the whole --flights sweep and for the slope. CPU seconds (this process and its finished
+worker processes, getrusage) are measured alongside: on a machine shared with other jobs the wall times say
+how much of the machine the sweep got, the CPU overhead per flight does not depend on that.
+Speed is measured, never asserted.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import sys
 import tempfile
@@ -52,34 +56,40 @@ preset = "best"
 """
 
 
-def bare_flight(duration_s: float) -> float:
+def _cpu_s() -> float:
+    """CPU seconds of this process and of its finished children (the sweep's worker processes)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def bare_flight(duration_s: float) -> tuple[float, float]:
     from harness.run import run_flight
     from harness.sweep.spec import START_PROTOCOLS
 
     plant = {"preset": "best", **START_PROTOCOLS["paper"]}
     ctrl = {"release": "2023.11", "pid_rate.roll_kp": 250.0}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu_s()
     result = run_flight(
         setpoints=SETPOINTS, duration_s=duration_s, plant_params=plant, controller_params=ctrl, progress=False
     )
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _cpu_s() - c0
     if not result.ok:
         raise RuntimeError(f"the benchmark flight did not complete: {result.message}")
-    return wall
+    return wall, cpu
 
 
-def sweep_once(spec: Path, jobs: int, flights: int) -> float:
+def sweep_once(spec: Path, jobs: int, flights: int) -> tuple[float, float]:
     from harness.sweep import run_sweep
 
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _cpu_s()
         table = run_sweep(spec, out=Path(tmp) / "out", jobs=jobs, progress=False)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, _cpu_s() - c0
     if len(table) != flights or set(table["status"]) != {"completed"}:
         raise RuntimeError(
             f"the benchmark sweep did not complete: {table['status'].value_counts().to_dict()}"
         )
-    return wall
+    return wall, cpu
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,6 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     sizes = (max(1, args.flights // 4), args.flights)
     cases = [(j, n) for n in sizes for j in (1, 2)]
     walls: dict[str, list[float]] = {"bare": [], **{f"sweep-{j}x{n}": [] for j, n in cases}}
+    cpus: dict[str, list[float]] = {k: [] for k in walls}
     loads = []
     with tempfile.TemporaryDirectory(prefix="bench_sweep_spec_") as tmp:
         specs = {}
@@ -107,9 +118,12 @@ def main(argv: list[str] | None = None) -> int:
             specs[n].write_text(spec_text(args.duration, n))
         bare_flight(args.duration)  # warm-up: imports and the OS file cache, not measured
         for _ in range(args.reps):
-            walls["bare"].append(bare_flight(args.duration))
-            for j, n in cases:
-                walls[f"sweep-{j}x{n}"].append(sweep_once(specs[n], j, n))
+            for key, (wall, cpu) in [
+                ("bare", bare_flight(args.duration)),
+                *[(f"sweep-{j}x{n}", sweep_once(specs[n], j, n)) for j, n in cases],
+            ]:
+                walls[key].append(wall)
+                cpus[key].append(cpu)
             loads.append(os.getloadavg()[0])
     med = {k: statistics.median(v) for k, v in walls.items()}
     small, big = sizes
@@ -117,6 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     fixed = {j: med[f"sweep-{j}x{small}"] - small * per_flight[j] for j in (1, 2)}
     whole = {j: 60.0 * big / med[f"sweep-{j}x{big}"] for j in (1, 2)}
     slope = {j: 60.0 / per_flight[j] for j in (1, 2)}
+    cpu = {k: statistics.median(v) for k, v in cpus.items()}
+    cpu_per_flight = (cpu[f"sweep-1x{big}"] - cpu[f"sweep-1x{small}"]) / (big - small)
     result = {
         "settings": {"duration_s": args.duration, "flights": list(sizes), "reps": args.reps},
         "walls_s": walls,
@@ -129,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
         "speedup_slope": slope[2] / slope[1],
         "overhead_whole_sweep": med[f"sweep-1x{big}"] / big / med["bare"] - 1.0,
         "overhead_slope": per_flight[1] / med["bare"] - 1.0,
+        "cpu_s": cpus,
+        "cpu_median_s": cpu,
+        "cpu_overhead_slope": cpu_per_flight / cpu["bare"] - 1.0,
         "machine": {
             "platform": platform.platform(),
             "cpus": os.cpu_count(),
@@ -152,6 +171,10 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"overhead of a 1-worker sweep over bare: {100 * result['overhead_slope']:+.1f} % per flight, "
         f"{100 * result['overhead_whole_sweep']:+.1f} % whole {big}-flight sweep"
+    )
+    print(
+        f"CPU per flight: bare {cpu['bare']:.3f} s, 1-worker sweep {cpu_per_flight:.3f} s "
+        f"({100 * result['cpu_overhead_slope']:+.1f} %)"
     )
     print(f"load average at the end: {os.getloadavg()[0]:.2f}; JSON in {args.json}")
     return 0
