@@ -8,12 +8,13 @@ each as it finishes, and return the table (one row per flight, design order) as 
 from __future__ import annotations
 
 import hashlib
+import json
 import sys
 import tempfile
 from pathlib import Path
 from typing import Any
 
-from harness.sweep.spec import SpecError, SweepSpec, load_spec
+from harness.sweep.spec import SpecError, SweepSpec, load_spec, parse_spec
 
 __all__ = ["SpecError", "SweepSpec", "load_spec", "prepare", "run_sweep"]
 
@@ -24,7 +25,7 @@ def _fmu_entry(path: Path) -> tuple[str, str, bytes]:
 
 
 def prepare(
-    spec: SweepSpec | str | Path, plant: str | Path | None = None, controller: str | Path | None = None
+    spec: SweepSpec | dict | str | Path, plant: str | Path | None = None, controller: str | Path | None = None
 ):
     """The spec, its checked flights and the FlightContext, without flying anything."""
     from harness.flightlog import load_flight_log
@@ -32,7 +33,11 @@ def prepare(
     from harness.sweep.flight import FlightContext
     from harness.sweep.fmu_params import check_names, checked_flights, read_catalog
 
-    if not isinstance(spec, SweepSpec):
+    if isinstance(spec, dict):  # built in a notebook: the TOML's tables as a dict, paths relative to cwd
+        data = spec
+        spec = parse_spec(data, Path.cwd(), "<dict>")
+        spec.text = json.dumps(data, sort_keys=True)
+    elif not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
     if plant is None or controller is None:
         from harness.fmu_build import ensure_built
@@ -58,7 +63,7 @@ def prepare(
 
 
 def run_sweep(
-    spec: SweepSpec | str | Path,
+    spec: SweepSpec | dict | str | Path,
     *,
     out: str | Path | None = None,
     engine: str = "fmi",
@@ -70,7 +75,8 @@ def run_sweep(
     plant: str | Path | None = None,
     controller: str | Path | None = None,
 ) -> Any:
-    """Fly every flight of `spec` not yet in `out` (a temporary directory when None); return the table.
+    """Fly every flight of `spec` (a TOML path, a parsed SweepSpec, or the TOML's tables as a dict) not yet in
+    `out` (a temporary directory when None); return the table.
 
     Executors: local processes (`jobs`, default one per core), a Dask LocalCluster (`dask_local` workers) or
     an existing Dask cluster (`scheduler`, tcp://HOST:PORT). Ctrl-C stops the workers and re-raises

@@ -227,3 +227,23 @@ def test_valid_spec_splits_values_between_the_fmus(tmp_path, built_fmus):
     assert isinstance(ctrl["posCtlPid.thrustBase"], int)
     assert ctx.duration_s == 1.0  # the setpoint file's last row, as `cfsim run` does
     assert not math.isnan(ctx.duration_s)
+
+
+def test_fmu_declared_bounds_are_enforced():
+    from harness.sweep.fmu_params import Param, coerce
+
+    gain = Param("k", "controller", "Real", 0.0, 10.0)
+    assert coerce(gain, 10) == 10.0 and isinstance(coerce(gain, 10), float)
+    with pytest.raises(ValueError, match="'k' = 10.5 is above the FMU's maximum 10"):
+        coerce(gain, 10.5)
+    with pytest.raises(ValueError, match="'k' = -1.0 is below the FMU's minimum 0"):
+        coerce(gain, -1.0)
+
+
+def test_a_spec_given_as_a_dict_flies_like_its_toml(tmp_path, built_fmus, monkeypatch):
+    write_spec(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    data = {"flight": {"setpoints": "step_y.csv", "duration_s": 2.0}, "grid": {"mass": [0.03, 0.034]}}
+    spec, flights, _, _ = prepare(data, built_fmus["CrazyfliePlant"], built_fmus["CrazyflieController"])
+    assert [f.varied for f in flights] == [{"mass": 0.03}, {"mass": 0.034}]
+    assert '"mass": [0.03, 0.034]' in spec.text
