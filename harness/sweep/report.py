@@ -65,8 +65,8 @@ def _heat_maps(table, manifest: dict[str, Any], metric: str, out: Path) -> list[
                 ax.text(j, i, mark, ha="center", va="center", color="crimson", fontsize=14, fontweight="bold")
             elif math.isnan(grid[i, j]):
                 ax.text(j, i, "n/a", ha="center", va="center", color="grey", fontsize=7)
-        ax.set_xticks(range(len(x_values)), [f"{v:g}" for v in x_values], rotation=45)
-        ax.set_yticks(range(len(y_values)), [f"{v:g}" for v in y_values])
+        ax.set_xticks(range(len(x_values)), [_label(v) for v in x_values], rotation=45)
+        ax.set_yticks(range(len(y_values)), [_label(v) for v in y_values])
         ax.set_xlabel(nx)
         ax.set_ylabel(ny)
         ax.set_title(f"{metric} ({scenario}); x: diverged, E: error", fontsize=9)
@@ -101,6 +101,10 @@ def _histograms(table, manifest: dict[str, Any], metric: str, out: Path) -> list
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return [path]
+
+
+def _label(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
 
 
 def _base64(path: Path) -> str:

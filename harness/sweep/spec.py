@@ -72,7 +72,7 @@ class Flight:
 
     index: int
     scenario: str
-    params: dict[str, Any]  # FMU parameter name -> value (both FMUs; split by SweepSpec.split)
+    params: dict[str, Any]  # FMU parameter name -> value (both FMUs; fmu_params.Catalog.split)
     varied: dict[str, Any]  # the subset that the design and the scenario vary (the row's columns)
     flight_id: str = ""  # set once the values have their FMU types (fmu_params.checked_flights)
 
@@ -106,7 +106,8 @@ class SweepSpec:
 
     @property
     def design(self) -> str:
-        """'grid' (only a grid), 'sample' (only sampling), or 'mixed'; the report draws accordingly."""
+        """'grid', 'sample' or 'points' when only that part is given, 'mixed' for several, 'single' for none
+        (one flight per scenario); the report draws heat maps for a 2-D 'grid' and histograms otherwise."""
         parts = [p for p, on in (("grid", self.grid), ("sample", self.sample), ("points", self.points)) if on]
         return parts[0] if len(parts) == 1 else ("mixed" if parts else "single")
 
