@@ -47,15 +47,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from harness.validation import INITIAL_POSE
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-START_PROTOCOLS = {
-    # the validation protocol (harness.validation): hovering height, level, at rest, controller as it boots
-    "paper": {"x0": 0.0, "y0": 0.0, "z0": 0.5},
-}
+# Start protocols: the plant parameters each sets. "paper" is the validation flight's (harness.validation):
+# hovering height, level, at rest, the controller as it boots.
+START_PROTOCOLS = {"paper": INITIAL_POSE}
 FUTURE_START_PROTOCOLS = ("floor", "hover")
 SAMPLE_METHODS = ("lhs", "random")
 DISTRIBUTIONS = ("uniform", "normal")
