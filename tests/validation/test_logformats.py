@@ -1,6 +1,6 @@
 """Flight-log readers (harness/logformats.py) against the paper's flight rewritten as the client writes it.
 
-The cfclient fixture is built here from data/flight230_validation.csv: the shipped log blocks
+The cfclient fixture is built here from harness/data/flight230_validation.csv: the shipped log blocks
 (harness/data/cfclient_log), firmware variable names, Timestamp in ms with +-2 ms jitter per block and row,
 the legacy pitch sign (stateEstimate.pitch = the file's pitch_cf_deg), values written as cfclient writes them
 (Python's str of the float or int), and rows dropped where a test says so. Expected values are the data
@@ -16,8 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.flightlog import SETPOINT_COLUMNS, FlightLogError, load_flight_log
-from harness.logformats import (
+from harness.cosim.csvtable import FlightLogError
+from harness.cosim.setpoints import SETPOINT_COLUMNS
+from harness.resources import data_file
+from harness.validation.logformats import (
     FLIGHT_COLUMNS,
     MAX_BLOCK_BYTES,
     OPTIONAL_COLUMNS,
@@ -26,9 +28,10 @@ from harness.logformats import (
     read_flight_log,
     split_flights,
 )
+from harness.validation.logs import load_flight_log
 
 REPO = Path(__file__).resolve().parents[2]
-FLIGHT = REPO / "data" / "flight230_validation.csv"
+FLIGHT = data_file("flight230_validation.csv")
 T0_MS = 5_000_123  # the firmware's tick count at the first row: any value, the reader must remove it
 
 # firmware variable -> the data file's column holding the same quantity in the firmware's own sign and unit
@@ -441,8 +444,10 @@ def test_split_flights_groups_session_files_and_keeps_project_logs_apart(tmp_pat
 
 def test_validation_scores_the_cfclient_log_as_the_project_log(tmp_path, ref):
     """The first 12.5 s (hover, then the x step at 10 s) through the in-process twin: same RMSE."""
-    from harness.flightlog import Table
-    from harness.validation import CONFIGURATIONS, fly_configuration, rmse_against_log
+    from harness.cosim.csvtable import Table
+    from harness.validation.configurations import CONFIGURATIONS
+    from harness.validation.metrics import rmse_against_log
+    from harness.validation.runs import fly_configuration
 
     merged = read_flight_log(write_cfclient_session(tmp_path / "s", ref, rows=slice(0, 1300)))
     config = CONFIGURATIONS["firmware-2023.11"]
@@ -453,4 +458,4 @@ def test_validation_scores_the_cfclient_log_as_the_project_log(tmp_path, ref):
     assert scores[0] == scores[1]
     # the window is one where the pitch sign matters: against the legacy sign the score would differ
     legacy = Table(ref.path, {**ref.columns, "pitch_deg": ref["pitch_cf_deg"]})
-    assert abs(rmse_against_log(result, legacy)["pitch_deg"] - scores[1]["pitch_deg"]) > 0.1
+    assert abs(rmse_against_log(result, legacy).pitch_deg - scores[1].pitch_deg) > 0.1

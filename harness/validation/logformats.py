@@ -51,7 +51,10 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.flightlog import POSE_COLUMNS, SETPOINT_COLUMNS, FlightLogError, Table
+from harness.cosim.csvtable import FlightLogError, Table
+from harness.cosim.setpoints import SETPOINT_COLUMNS
+from harness.resources import data_file
+from harness.validation.logs import POSE_COLUMNS
 
 FLIGHT_COLUMNS: tuple[str, ...] = (*SETPOINT_COLUMNS, *POSE_COLUMNS)
 """What validation needs: time, the position setpoint and the logged pose."""
@@ -644,7 +647,8 @@ def read_flight_log(
     """Read one flight from a project CSV, cfclient's block files (or their directory) or a cflib CSV.
 
     ``require`` lists the project columns the caller needs (the default: setpoints and pose, for
-    validation; ``harness.flightlog.SETPOINT_COLUMNS`` for a setpoint-only run). Blocks are merged as the
+    validation; ``harness.cosim.setpoints.SETPOINT_COLUMNS`` for a setpoint-only run). Blocks are merged as
+    the
     module docstring says; warnings go through ``warnings.warn`` (``LogAlignmentWarning``) and ``notes``.
     """
     if align not in ("nearest", "linear"):
@@ -686,7 +690,7 @@ def read_flight_log(
 
 # ----------------------------------------------------------------------------------------------- log config
 
-LOG_CONFIG_DIR = Path(__file__).resolve().parent / "data" / "cfclient_log" / "cfsim"
+LOG_CONFIG_DIR = data_file("cfclient_log") / "cfsim"
 MAX_BLOCK_BYTES = 26  # firmware LOG_MAX_LEN: a 30-byte CRTP payload less block id and 24-bit timestamp
 MAX_BLOCKS = 16  # firmware LOG_MAX_BLOCKS
 TYPE_BYTES = {
