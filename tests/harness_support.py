@@ -2,7 +2,8 @@
 
 They have the interface of the project's FMUs but simpler models, so the master can be tested without the
 real plant and twin. Built into a temporary directory with the project's own build fix-ups (units,
-dependencies) applied through harness.fmu_build.fix_model_description.
+dependencies) applied through harness.fmu_build.fix_model_description, and pythonfmu's library replaced by
+the one with the exit fix (harness.pythonfmu_export), since pytest loads them in its own process.
 """
 
 from __future__ import annotations
@@ -36,10 +37,12 @@ def rewrite_model_description(fmu: Path, edit) -> None:
 def build_pythonfmu(script: Path, dest: Path, units: dict[str, str]) -> Path:
     """Build a pythonfmu script into dest with units and output dependencies written."""
     from harness.fmu_build import fix_model_description
+    from harness.pythonfmu_export import patch_fmu
 
     with tempfile.TemporaryDirectory(prefix="cfsim_test_") as tmp:
         built = Path(FmuBuilder.build_FMU(script, dest=tmp))
         rewrite_model_description(built, lambda xml: fix_model_description(xml, units, built.stem))
+        patch_fmu(built)
         target = Path(dest) / built.name
         target.write_bytes(built.read_bytes())
     return target
