@@ -7,9 +7,10 @@ handler), then again from a library destructor, onLibraryUnload(), that glibc ru
 The second release reads and writes the freed control block, and hosts abort with "free(): corrupted ...".
 
 The fix is a no-op onLibraryUnload(): the static destructor alone then ends the interpreter, exactly once,
-at exit() (dlclose() never unloads this library). The 0.7.0 sdist ships only the prebuilt library (its C++ sources are not in it),
-so the fix is applied to those bytes: 5 bytes of code, in the one function, of a library identified by its
-SHA-256. Nothing else in the library changes, so its run-time dependencies stay those of pythonfmu's own.
+at exit() (dlclose() never unloads this library). The 0.7.0 sdist ships only the prebuilt library (its
+C++ sources are not in it), so the fix is applied to those bytes: 5 bytes of code, in the one function, of
+a library identified by its SHA-256. Nothing else in the library changes, so its run-time dependencies
+stay those of pythonfmu's own.
 
 This module depends on the standard library only; `patch_fmu` is the build step.
 """
