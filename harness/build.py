@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from harness.pythonfmu_export import patch_fmu
 from harness.resources import fmu_sources_dir, model_package_dir
 
 REPO = Path(__file__).resolve().parents[1]
@@ -174,6 +175,8 @@ def rewrite_model_description(path: Path, units: dict[str, str], fmu_name: str) 
                 data = fix_model_description(data, units, fmu_name)
             dst.writestr(item.filename, data)
     path.write_bytes(buffer.getvalue())
+    # pythonfmu 0.7.0's export library frees its Python state twice at exit (tools/pythonfmu_export)
+    patch_fmu(path)
 
 
 def _pythonfmu_has_binaries() -> bool:

@@ -48,6 +48,13 @@ def model_package_dir(package: str) -> Path:
     Found without importing it: an FMU loaded into this process imports the copy it ships under the same name,
     and must not be handed one that the harness imported first.
     """
+    # find_spec alone is not enough: once an FMU has run in this process, it answers with the copy that FMU
+    # extracted to a temporary folder. The installed copy sits beside the adapters (an editable install maps
+    # fmu_src/<package>) or beside their package in site-packages (a wheel).
+    adapters = fmu_sources_dir()
+    for candidate in (adapters / package, adapters.parent / package):
+        if (candidate / "__init__.py").is_file():
+            return candidate
     spec = find_spec(package)
     if spec is None or spec.origin is None:
         raise FileNotFoundError(f"the model package {package} is not installed")
