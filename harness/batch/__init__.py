@@ -1,0 +1,10 @@
+"""The batched engine: N Crazyflie flights at once, each lane bit-identical to the scalar models (issue 14).
+
+`run_batch(configs)` flies a list of LaneConfig and returns one LaneResult per config. Modules: plant.py (the
+plant over lanes), twin.py and pid.py (the firmware twin over lanes), vlibm.py (glibc's math functions per
+lane), metrics.py (RMSE against a log, max tilt and speed, saturation time), engine.py (the loop).
+"""
+
+from harness.batch.engine import RECORD_COLUMNS, LaneConfig, LaneResult, run_batch, schedule_of
+
+__all__ = ["LaneConfig", "LaneResult", "RECORD_COLUMNS", "run_batch", "schedule_of"]

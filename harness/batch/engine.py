@@ -1,0 +1,257 @@
+"""run_batch: many flights at once, each lane bit-identical to harness.direct.run_direct of the same flight.
+
+The loop is run_direct's, over arrays (harness/direct.py, harness/master.py): at tick t the held setpoint is
+applied, the controller reads the plant's outputs at t, a lane whose state is beyond any Crazyflie's stops as
+"diverged" (tilt past 90 deg or speed over 20 m/s, NaN included; master._divergence), the controller ticks, a
+sample is taken every record interval, a lane whose duration is reached stops as "ok", and the PWM drives the
+plant over [t, t + 1 ms). Stopped lanes leave the arrays; the batch goes on with the rest.
+
+Lanes are grouped by what must be shared: the controller release, the plant's structural settings
+(harness.batch.plant.PlantKind) and the PWM source. Each group is one engine; results come back in the order
+of the configs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from crazyflie_plant.params import params_for_preset
+
+from harness.batch.metrics import LogTarget, Metrics
+from harness.batch.plant import BatchPlant, PlantKind
+from harness.batch.twin import BatchStabilizer
+from harness.interface import STATE_SIGNALS
+from harness.master import DEFAULT_RECORD, MAX_SPEED, MAX_TILT_RAD
+from harness.setpoints import NULL_SETPOINT, Setpoint, SetpointSchedule
+
+# run_direct's default columns with both in-process models: the contract, the rotor speeds, the thrust
+RECORD_COLUMNS = ("t_s", *DEFAULT_RECORD, "omega1", "omega2", "omega3", "omega4", "cmd_thrust")
+
+
+@dataclass
+class LaneConfig:
+    """One flight. plant: overrides of the preset's PlantParams; controller: firmware parameters by name."""
+
+    setpoints: SetpointSchedule | tuple
+    duration_ms: int
+    preset: str = "best"
+    release: str = "2026.08"
+    plant: dict[str, Any] = field(default_factory=dict)
+    controller: dict[str, float] = field(default_factory=dict)
+    record: bool = False
+    pwm_source: str = "m"
+    label: str = ""
+
+
+@dataclass
+class LaneResult:
+    status: str  # "ok", "diverged" or "model-error"
+    t_stop_s: float
+    cause: str
+    metrics: dict[str, Any]
+    columns: tuple[str, ...] | None = None
+    data: np.ndarray | None = None  # (samples, columns) when the lane was recorded
+    label: str = ""
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if self.data is None or self.columns is None:
+            raise KeyError(f"lane {self.label!r} was not recorded (set record=True)")
+        return self.data[:, self.columns.index(name)]
+
+
+def schedule_of(setpoints: SetpointSchedule | tuple) -> SetpointSchedule:
+    """A SetpointSchedule, or (times_ms, active, x, y, z, yaw) arrays of change points, as a schedule."""
+    if isinstance(setpoints, SetpointSchedule):
+        return setpoints
+    try:
+        times, active, x, y, z, yaw = setpoints
+    except (TypeError, ValueError):
+        raise ValueError(
+            "setpoints must be a SetpointSchedule or (times_ms, active, x, y, z, yaw) arrays"
+        ) from None
+    values = tuple(
+        Setpoint(bool(a), float(px), float(py), float(pz), float(w))
+        for a, px, py, pz, w in zip(active, x, y, z, yaw, strict=True)
+    )
+    return SetpointSchedule(tuple(int(t) for t in times), values, "arrays")
+
+
+def _divergence_cause(roll: float, pitch: float, speed2: float) -> str:
+    if math.isnan(roll) or math.isnan(pitch):
+        return "attitude is NaN"
+    if not (abs(roll) <= MAX_TILT_RAD and abs(pitch) < MAX_TILT_RAD):
+        return f"attitude past 90 deg (roll {math.degrees(roll):.1f} deg, pitch {math.degrees(pitch):.1f} deg)"
+    if math.isnan(speed2):
+        return "velocity is NaN"
+    return f"speed {math.sqrt(speed2):.1f} m/s exceeds {MAX_SPEED:g} m/s"
+
+
+class _Group:
+    """One engine: lanes of one release, plant kind and PWM source."""
+
+    def __init__(self, ids: list[int], configs: list[LaneConfig], target: LogTarget | None, interval: int):
+        self.ids = np.array(ids)
+        self.configs = configs
+        first = configs[0]
+        self.pwm_source = first.pwm_source
+        params = [params_for_preset(c.preset, **c.plant) for c in configs]
+        self.plant = BatchPlant(params)
+        self.twin = BatchStabilizer(first.release, [c.controller for c in configs])
+        self.metrics = Metrics(len(ids), target)
+        self.duration = np.array([c.duration_ms for c in configs], dtype=np.int64)
+        self.interval = interval
+        self.results: dict[int, LaneResult] = {}
+        self.rows: dict[int, list] = {pos: [] for pos, c in enumerate(configs) if c.record}
+        self._tracks(configs)
+
+    def _tracks(self, configs: list[LaneConfig]) -> None:
+        """Lanes that share a schedule share its change events: {t_ms: [(lane positions, setpoint)]}."""
+        by_schedule: dict[int, tuple[SetpointSchedule, list[int]]] = {}
+        for pos, c in enumerate(configs):
+            sched = c.setpoints if isinstance(c.setpoints, SetpointSchedule) else schedule_of(c.setpoints)
+            by_schedule.setdefault(id(sched), (sched, []))[1].append(pos)
+        self.events: dict[int, list] = {}
+        for sched, lanes in by_schedule.values():
+            idx = np.array(lanes)
+            for t, v in zip(sched.times_ms, sched.values, strict=True):
+                self.events.setdefault(t, []).append((idx, v))
+        n = len(configs)
+        self.full = {
+            "sp_active": np.zeros(n, dtype=bool),
+            **{k: np.zeros(n) for k in ("x_sp", "y_sp", "z_sp", "yaw_sp")},
+        }
+        self.alive = np.arange(n)  # positions (in configs) of the lanes still flying
+        self.sp = {k: v.copy() for k, v in self.full.items()}
+
+    def _apply_setpoints(self, t_ms: int) -> None:
+        changes = self.events.get(t_ms)
+        if changes is None:
+            return
+        full = self.full
+        for idx, v in changes:
+            full["sp_active"][idx] = v.active
+            full["x_sp"][idx], full["y_sp"][idx], full["z_sp"][idx], full["yaw_sp"][idx] = v.x, v.y, v.z, v.yaw
+        self.sp = {k: a[self.alive] for k, a in full.items()}
+
+    def _record(self, t_ms: int, lanes: np.ndarray | None = None) -> None:
+        """A sample of the recorded lanes among `lanes` (positions in the current arrays; None = all)."""
+        self.metrics.sample(t_ms, self.plant, self.twin.m, lanes)
+        if not self.rows:
+            return
+        pos = np.arange(len(self.alive)) if lanes is None else lanes
+        p, tw = self.plant, self.twin
+        for k in pos:
+            lane = int(self.alive[k])
+            rows = self.rows.get(lane)
+            if rows is None:
+                continue
+            row = [t_ms / 1000.0, float(self.sp["sp_active"][k])]
+            row += [float(self.sp[n][k]) for n in ("x_sp", "y_sp", "z_sp", "yaw_sp")]
+            row += [float(getattr(p, n)[k]) for n in STATE_SIGNALS]
+            row += [float(v) for v in tw.m[k]]
+            row += [float(getattr(p, f"omega{i}")[k]) for i in range(1, 5)]
+            row.append(float(tw.control_thrust[k]))
+            rows.append(row)
+
+    def _stop(self, positions: np.ndarray, status: str, t_ms: int, causes: list[str]) -> None:
+        for k, cause in zip(positions, causes, strict=True):
+            lane = int(self.alive[k])
+            rows = self.rows.get(lane)
+            data = None if rows is None else np.array(rows, dtype=float).reshape(len(rows), len(RECORD_COLUMNS))
+            self.results[lane] = LaneResult(
+                status, t_ms / 1000.0, cause, self.metrics.lane(int(k)),
+                RECORD_COLUMNS if rows is not None else None, data, self.configs[lane].label,
+            )  # fmt: skip
+        keep = np.ones(len(self.alive), dtype=bool)
+        keep[positions] = False
+        index = np.flatnonzero(keep)
+        for part in (self.plant, self.twin, self.metrics):
+            part.keep(index)
+        self.duration = self.duration[index]
+        self.alive = self.alive[index]
+        self.sp = {k: a[index] for k, a in self.sp.items()}
+
+    def run(self) -> None:
+        plant, twin, metrics = self.plant, self.twin, self.metrics
+        limit2 = MAX_SPEED * MAX_SPEED
+        interval = self.interval
+        seed_pwm = self.pwm_source == "pwm"
+        for t_ms in range(int(self.duration.max()) + 1):
+            if not len(self.alive):
+                break
+            self._apply_setpoints(t_ms)
+            record_tick = t_ms % interval == 0
+            speed2 = plant.vx * plant.vx + plant.vy * plant.vy + plant.vz * plant.vz
+            ok = (np.abs(plant.roll) <= MAX_TILT_RAD) & (np.abs(plant.pitch) < MAX_TILT_RAD) & (speed2 <= limit2)
+            if not ok.all():
+                bad = np.flatnonzero(~ok)
+                if record_tick:
+                    self._record(t_ms, bad)
+                causes = [
+                    f"vehicle diverged at t = {t_ms / 1000:.3f} s: "
+                    + _divergence_cause(float(plant.roll[k]), float(plant.pitch[k]), float(speed2[k]))
+                    for k in bad
+                ]
+                self._stop(bad, "diverged", t_ms, causes)
+                if not len(self.alive):
+                    break
+                speed2 = np.delete(speed2, bad)
+            inputs = {name: getattr(plant, name) for name in STATE_SIGNALS}
+            inputs.update(self.sp)
+            twin.tick(inputs)
+            if twin.error.any():
+                bad = np.flatnonzero(twin.error)
+                twin.error[:] = False
+                msg = f"model raised at t = {t_ms / 1000:.3f} s: ValueError: yaw angle too large to wrap"
+                self._stop(bad, "model-error", t_ms, [msg] * len(bad))
+                if not len(self.alive):
+                    break
+                speed2 = np.delete(speed2, bad)
+            metrics.per_tick(plant, speed2, twin.m)
+            if record_tick:
+                self._record(t_ms)
+            done = np.flatnonzero(self.duration == t_ms)
+            if done.size:
+                self._stop(done, "ok", t_ms, [""] * done.size)
+                if not len(self.alive):
+                    break
+            pwm = twin.pwm if seed_pwm else twin.m
+            plant.set_pwm(pwm[:, 0], pwm[:, 1], pwm[:, 2], pwm[:, 3])
+            plant.do_step(t_ms / 1000.0, 0.001)
+
+
+def run_batch(
+    configs: list[LaneConfig], *, log=None, record_interval_ms: int = 10
+) -> list[LaneResult]:
+    """Fly every config; one LaneResult per config, in order. log: a harness.flightlog.Table for the RMSE."""
+    if not configs:
+        return []
+    for i, c in enumerate(configs):
+        if not isinstance(c.duration_ms, int) or c.duration_ms < 0:
+            raise ValueError(f"config {i}: duration_ms must be a non-negative integer, got {c.duration_ms!r}")
+        if c.pwm_source not in ("m", "pwm"):
+            raise ValueError(f"config {i}: pwm_source must be 'm' or 'pwm', got {c.pwm_source!r}")
+    if record_interval_ms < 1:
+        raise ValueError(f"record_interval_ms must be >= 1, got {record_interval_ms!r}")
+    target = LogTarget(log) if log is not None else None
+    groups: dict[tuple, list[int]] = {}
+    for i, c in enumerate(configs):
+        kind = PlantKind.of(params_for_preset(c.preset, **c.plant))
+        groups.setdefault((c.release, kind, c.pwm_source), []).append(i)
+    out: list[LaneResult | None] = [None] * len(configs)
+    for ids in groups.values():
+        group = _Group(ids, [configs[i] for i in ids], target, record_interval_ms)
+        wall0 = time.perf_counter()
+        group.run()
+        wall = time.perf_counter() - wall0
+        for pos, res in group.results.items():
+            res.metrics["group_wall_s"] = wall
+            out[ids[pos]] = res
+    return out  # type: ignore[return-value]
+
+
+__all__ = ["LaneConfig", "LaneResult", "run_batch", "schedule_of", "NULL_SETPOINT", "RECORD_COLUMNS"]

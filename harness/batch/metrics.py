@@ -1,0 +1,86 @@
+"""Sweep metrics accumulated while the lanes fly, so that no trajectory has to be kept.
+
+- RMSE against a flight log with harness.validation.rmse_against_log's definition: samples at the times both
+  have (the record interval, 10 ms by default), positions in cm, roll/pitch/yaw in deg with the yaw error
+  wrapped to [-180, 180), PWM in counts. Sums of squares are accumulated in time order, so the value equals
+  the validation's to rounding (numpy's mean sums pairwise), not bit for bit.
+- max tilt (deg, the angle between body z and world z) and max speed (m/s), over every 1 ms tick;
+- motor saturation time (s): ticks in which some motor command is at 65535 (the cap or the seed's clamp).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from harness.batch.lanes import Lanes
+
+RMSE_CHANNELS = (
+    ("x_cm", "x", "x_m"), ("y_cm", "y", "y_m"), ("z_cm", "z", "z_m"),
+    ("roll_deg", "roll", "roll_deg"), ("pitch_deg", "pitch", "pitch_deg"), ("yaw_deg", "yaw", "yaw_deg"),
+    ("m1_pwm", "m1", "m1_pwm"), ("m2_pwm", "m2", "m2_pwm"), ("m3_pwm", "m3", "m3_pwm"), ("m4_pwm", "m4", "m4_pwm"),
+)  # fmt: skip
+
+
+class LogTarget:
+    """A flight log's channels by millisecond, for the RMSE (log: harness.flightlog.Table)."""
+
+    def __init__(self, log) -> None:
+        ms = np.rint(np.asarray(log["t_s"]) * 1000.0).astype(np.int64)
+        self.row_of = {int(t): i for i, t in enumerate(ms)}
+        self.columns = {col: np.asarray(log[col], dtype=float) for _, _, col in RMSE_CHANNELS}
+
+
+class Metrics(Lanes):
+    def __init__(self, n: int, target: LogTarget | None) -> None:
+        self.target = target
+        self.sq = np.zeros((n, len(RMSE_CHANNELS)))
+        self.count = np.zeros(n, dtype=np.int64)
+        self.min_cos_tilt = np.ones(n)
+        self.max_speed2 = np.zeros(n)
+        self.saturated_ticks = np.zeros(n, dtype=np.int64)
+
+    def per_tick(self, plant, speed2: np.ndarray, m: np.ndarray) -> None:
+        cos_tilt = 1.0 - 2.0 * (plant.qx * plant.qx + plant.qy * plant.qy)
+        np.minimum(self.min_cos_tilt, cos_tilt, out=self.min_cos_tilt)
+        np.maximum(self.max_speed2, speed2, out=self.max_speed2)
+        self.saturated_ticks += m.max(axis=1) >= 65535
+
+    def sample(self, t_ms: int, plant, m: np.ndarray, lanes: np.ndarray | None = None) -> None:
+        """A record-interval sample; lanes restricts it to some lanes (those that stop at this tick)."""
+        if self.target is None or t_ms not in self.target.row_of:
+            return
+        row = self.target.row_of[t_ms]
+        cols = self.target.columns
+        sel = slice(None) if lanes is None else lanes
+        sim = {
+            "x": plant.x[sel], "y": plant.y[sel], "z": plant.z[sel],
+            "roll": np.degrees(plant.roll[sel]), "pitch": np.degrees(plant.pitch[sel]),
+            "yaw": np.degrees(plant.yaw[sel]),
+            "m1": m[sel, 0], "m2": m[sel, 1], "m3": m[sel, 2], "m4": m[sel, 3],
+        }  # fmt: skip
+        errs = []
+        for _, name, col in RMSE_CHANNELS:
+            e = sim[name] - cols[col][row]
+            if name == "yaw":
+                e = (e + 180.0) % 360.0 - 180.0
+            errs.append(e * e)
+        self.sq[sel] += np.stack(errs, axis=1)
+        self.count[sel] += 1
+
+    def lane(self, i: int) -> dict[str, float | dict[str, float] | None]:
+        out: dict[str, float | dict[str, float] | None] = {
+            "max_tilt_deg": math.degrees(math.acos(max(-1.0, min(1.0, float(self.min_cos_tilt[i]))))),
+            "max_speed_m_s": math.sqrt(float(self.max_speed2[i])),
+            "saturation_s": int(self.saturated_ticks[i]) / 1000.0,
+        }
+        if self.target is not None:
+            n = int(self.count[i])
+            rmse = {}
+            for k, (key, _, _) in enumerate(RMSE_CHANNELS):
+                r = math.sqrt(float(self.sq[i, k]) / n) if n else math.nan
+                rmse[key] = 100.0 * r if key.endswith("_cm") else r
+            out["rmse"] = rmse
+            out["rmse_samples"] = n
+        return out
