@@ -23,7 +23,7 @@ from crazyflie_plant.params import params_for_preset
 
 from harness.batch.metrics import LogTarget, Metrics
 from harness.batch.plant import BatchPlant, PlantKind
-from harness.batch.twin import BatchStabilizer
+from harness.batch.twin import DIAGNOSTICS, BatchStabilizer
 from harness.interface import STATE_SIGNALS
 from harness.master import DEFAULT_RECORD, MAX_SPEED, MAX_TILT_RAD
 from harness.setpoints import NULL_SETPOINT, Setpoint, SetpointSchedule
@@ -93,15 +93,18 @@ def _divergence_cause(roll: float, pitch: float, speed2: float) -> str:
 class _Group:
     """One engine: lanes of one release, plant kind and PWM source."""
 
-    def __init__(self, ids: list[int], configs: list[LaneConfig], target: LogTarget | None, interval: int):
-        self.ids = np.array(ids)
+    def __init__(
+        self, configs: list[LaneConfig], target: LogTarget | None, interval: int, diagnostics: tuple[str, ...]
+    ) -> None:
         self.configs = configs
+        self.diagnostics = diagnostics
+        self.columns = (*RECORD_COLUMNS, *diagnostics)
         first = configs[0]
         self.pwm_source = first.pwm_source
         params = [params_for_preset(c.preset, **c.plant) for c in configs]
         self.plant = BatchPlant(params)
         self.twin = BatchStabilizer(first.release, [c.controller for c in configs])
-        self.metrics = Metrics(len(ids), target)
+        self.metrics = Metrics(len(configs), target)
         self.duration = np.array([c.duration_ms for c in configs], dtype=np.int64)
         self.interval = interval
         self.results: dict[int, LaneResult] = {}
@@ -155,16 +158,17 @@ class _Group:
             row += [float(v) for v in tw.m[k]]
             row += [float(getattr(p, f"omega{i}")[k]) for i in range(1, 5)]
             row.append(float(tw.control_thrust[k]))
+            row += [float(DIAGNOSTICS[name](tw)[k]) for name in self.diagnostics]
             rows.append(row)
 
     def _stop(self, positions: np.ndarray, status: str, t_ms: int, causes: list[str]) -> None:
         for k, cause in zip(positions, causes, strict=True):
             lane = int(self.alive[k])
             rows = self.rows.get(lane)
-            data = None if rows is None else np.array(rows, dtype=float).reshape(len(rows), len(RECORD_COLUMNS))
+            data = None if rows is None else np.array(rows, dtype=float).reshape(len(rows), len(self.columns))
             self.results[lane] = LaneResult(
                 status, t_ms / 1000.0, cause, self.metrics.lane(int(k)),
-                RECORD_COLUMNS if rows is not None else None, data, self.configs[lane].label,
+                self.columns if rows is not None else None, data, self.configs[lane].label,
             )  # fmt: skip
         keep = np.ones(len(self.alive), dtype=bool)
         keep[positions] = False
@@ -225,9 +229,17 @@ class _Group:
 
 
 def run_batch(
-    configs: list[LaneConfig], *, log=None, record_interval_ms: int = 10
+    configs: list[LaneConfig],
+    *,
+    log=None,
+    record_interval_ms: int = 10,
+    diagnostics: tuple[str, ...] = (),
 ) -> list[LaneResult]:
-    """Fly every config; one LaneResult per config, in order. log: a harness.flightlog.Table for the RMSE."""
+    """Fly every config; one LaneResult per config, in order.
+
+    log: a harness.flightlog.Table to score the RMSE against; record_interval_ms: the sample interval of the
+    recorded lanes and of the RMSE; diagnostics: twin internals (names of the scalar Stabilizer's attributes,
+    harness.batch.twin.DIAGNOSTICS) recorded after RECORD_COLUMNS."""
     if not configs:
         return []
     for i, c in enumerate(configs):
@@ -237,6 +249,9 @@ def run_batch(
             raise ValueError(f"config {i}: pwm_source must be 'm' or 'pwm', got {c.pwm_source!r}")
     if record_interval_ms < 1:
         raise ValueError(f"record_interval_ms must be >= 1, got {record_interval_ms!r}")
+    unknown = [d for d in diagnostics if d not in DIAGNOSTICS]
+    if unknown:
+        raise ValueError(f"unknown diagnostics {unknown}; known: {', '.join(DIAGNOSTICS)}")
     target = LogTarget(log) if log is not None else None
     groups: dict[tuple, list[int]] = {}
     for i, c in enumerate(configs):
@@ -244,7 +259,7 @@ def run_batch(
         groups.setdefault((c.release, kind, c.pwm_source), []).append(i)
     out: list[LaneResult | None] = [None] * len(configs)
     for ids in groups.values():
-        group = _Group(ids, [configs[i] for i in ids], target, record_interval_ms)
+        group = _Group([configs[i] for i in ids], target, record_interval_ms, tuple(diagnostics))
         wall0 = time.perf_counter()
         group.run()
         wall = time.perf_counter() - wall0

@@ -15,10 +15,21 @@ class Lanes:
 
     def keep(self, index: np.ndarray) -> None:
         for name, value in vars(self).items():
-            if isinstance(value, np.ndarray) and value.ndim >= 1:
-                setattr(self, name, value[index])
-            elif isinstance(value, Lanes):
-                value.keep(index)
+            setattr(self, name, _select(value, index))
+
+
+def _select(value, index: np.ndarray):
+    """value with its per-lane arrays (also inside lists, tuples, dicts and Lanes) reduced to index."""
+    if isinstance(value, np.ndarray):
+        return value[index] if value.ndim >= 1 else value
+    if isinstance(value, Lanes):
+        value.keep(index)
+        return value
+    if isinstance(value, (list, tuple)):
+        return type(value)(_select(v, index) for v in value)
+    if isinstance(value, dict):
+        return {k: _select(v, index) for k, v in value.items()}
+    return value
 
 
 def where(mask: np.ndarray | None, new: np.ndarray, old: np.ndarray) -> np.ndarray:

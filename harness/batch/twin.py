@@ -62,6 +62,26 @@ def saturate_int16_floor(v: np.ndarray) -> np.ndarray:
     return np.floor(np.clip(clean, -32768, INT16_MAX)).astype(np.int64)
 
 
+# Internal values the scalar Stabilizer exposes as attributes, by the same names (for recording and tests).
+DIAGNOSTICS = {
+    "att_sp_roll": lambda tw: tw.ad_roll,
+    "att_sp_pitch": lambda tw: tw.ad_pitch,
+    "att_sp_yaw": lambda tw: tw.ad_yaw,
+    "rate_sp_roll": lambda tw: tw.rd_roll,
+    "rate_sp_pitch": lambda tw: tw.rd_pitch,
+    "rate_sp_yaw": lambda tw: tw.rd_yaw,
+    "gyro_x": lambda tw: tw.gyro[0],
+    "gyro_y": lambda tw: tw.gyro[1],
+    "gyro_z": lambda tw: tw.gyro[2],
+    "actuator_thrust": lambda tw: tw.actuator_thrust,
+    "log_cmd_thrust": lambda tw: tw.cmd_thrust_log,
+    "cmd_roll": lambda tw: tw.control_roll,
+    "cmd_pitch": lambda tw: tw.control_pitch,
+    "cmd_yaw": lambda tw: tw.control_yaw,
+    **{f"u{i + 1}": (lambda tw, i=i: tw.u[:, i]) for i in range(4)},
+}
+
+
 class BatchStabilizer(Lanes):
     """N twins of one release with per-lane parameters. Set the input arrays, call tick(), read outputs."""
 
@@ -147,6 +167,7 @@ class BatchStabilizer(Lanes):
         self.u = np.zeros((n, 4), dtype=np.float64 if prof.seed_motor_path else np.int64)
         self.m = np.zeros((n, 4), dtype=np.int64)
         self.pwm = np.zeros((n, 4))
+        self.gyro = (z.copy(), z.copy(), z.copy())
         self.error = np.zeros(n, dtype=bool)  # a lane whose scalar twin would have raised
         self.step_count = 1
 
