@@ -84,7 +84,9 @@ def _divergence_cause(roll: float, pitch: float, speed2: float) -> str:
     if math.isnan(roll) or math.isnan(pitch):
         return "attitude is NaN"
     if not (abs(roll) <= MAX_TILT_RAD and abs(pitch) < MAX_TILT_RAD):
-        return f"attitude past 90 deg (roll {math.degrees(roll):.1f} deg, pitch {math.degrees(pitch):.1f} deg)"
+        return (
+            f"attitude past 90 deg (roll {math.degrees(roll):.1f} deg, pitch {math.degrees(pitch):.1f} deg)"
+        )
     if math.isnan(speed2):
         return "velocity is NaN"
     return f"speed {math.sqrt(speed2):.1f} m/s exceeds {MAX_SPEED:g} m/s"
@@ -136,8 +138,9 @@ class _Group:
             return
         full = self.full
         for idx, v in changes:
-            full["sp_active"][idx] = v.active
-            full["x_sp"][idx], full["y_sp"][idx], full["z_sp"][idx], full["yaw_sp"][idx] = v.x, v.y, v.z, v.yaw
+            for name, value in (("sp_active", v.active), ("x_sp", v.x), ("y_sp", v.y), ("z_sp", v.z)):
+                full[name][idx] = value
+            full["yaw_sp"][idx] = v.yaw
         self.sp = {k: a[self.alive] for k, a in full.items()}
 
     def _record(self, t_ms: int, lanes: np.ndarray | None = None) -> None:
@@ -190,7 +193,9 @@ class _Group:
             self._apply_setpoints(t_ms)
             record_tick = t_ms % interval == 0
             speed2 = plant.vx * plant.vx + plant.vy * plant.vy + plant.vz * plant.vz
-            ok = (np.abs(plant.roll) <= MAX_TILT_RAD) & (np.abs(plant.pitch) < MAX_TILT_RAD) & (speed2 <= limit2)
+            ok = np.abs(plant.roll) <= MAX_TILT_RAD
+            ok &= np.abs(plant.pitch) < MAX_TILT_RAD
+            ok &= speed2 <= limit2
             if not ok.all():
                 bad = np.flatnonzero(~ok)
                 if record_tick:

@@ -19,7 +19,7 @@ from harness.batch.lanes import Lanes
 RMSE_CHANNELS = (
     ("x_cm", "x", "x_m"), ("y_cm", "y", "y_m"), ("z_cm", "z", "z_m"),
     ("roll_deg", "roll", "roll_deg"), ("pitch_deg", "pitch", "pitch_deg"), ("yaw_deg", "yaw", "yaw_deg"),
-    ("m1_pwm", "m1", "m1_pwm"), ("m2_pwm", "m2", "m2_pwm"), ("m3_pwm", "m3", "m3_pwm"), ("m4_pwm", "m4", "m4_pwm"),
+    *((f"m{k}_pwm", f"m{k}", f"m{k}_pwm") for k in range(1, 5)),
 )  # fmt: skip
 
 

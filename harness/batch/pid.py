@@ -26,7 +26,8 @@ def f32_from_bits(b: int) -> np.float32:
 def lpf2p_coefficients(sample_freq: float, cutoff_freq: float, num: type) -> tuple:
     """(a1, a2, b0, b1, b2) of lpf2pInit in the number type (the same for every lane)."""
     if num is np.float32:
-        one, two, pi, k2c = np.float32(1.0), np.float32(2.0), f32_from_bits(PI_F32_BITS), f32_from_bits(K2C_F32_BITS)
+        one, two = np.float32(1.0), np.float32(2.0)
+        pi, k2c = f32_from_bits(PI_F32_BITS), f32_from_bits(K2C_F32_BITS)
         fr = np.float32(sample_freq) / np.float32(cutoff_freq)
         ohm = vlibm().tanf(np.array([pi / fr], dtype=np.float32))[0]
     else:

@@ -437,7 +437,8 @@ class BatchPlant(Lanes):
                 o3n = o3 + h6 * (e3 + 2.0 * (f3 + g3) + k3)
                 o4n = o4 + h6 * (e4 + 2.0 * (f4 + g4) + k4)
                 if rest is not None:
-                    o1n, o2n, o3n, o4n = (np.where(rest, r, o) for r, o in zip(rested, (o1n, o2n, o3n, o4n)))
+                    moved = (o1n, o2n, o3n, o4n)
+                    o1n, o2n, o3n, o4n = (np.where(rest, r, o) for r, o in zip(rested, moved, strict=True))
                 self.o1, self.o2, self.o3, self.o4 = o1n, o2n, o3n, o4n
             qn = normalised(*quat_mul(q, quat_exp_rate(new["wp"], new["wq"], new["wr"], dt)))
             new["qw"], new["qx"], new["qy"], new["qz"] = qn

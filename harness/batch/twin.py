@@ -8,8 +8,8 @@ reinitialisation, the zero-thrust resets, saturations, integrator clamps, the in
 thrust cap and the battery compensation's branches. The 500/100 Hz gates depend on the tick counter only, and
 all lanes tick together, so they are plain `if`s. glibc's sinf/cosf/cbrtf come from harness.batch.vlibm.
 
-Only the data of the twin is imported (profiles, parameter defaults, propeller coefficients, constants), so the
-math here is a second implementation; tests/batch/test_batch_bit_identity.py locks it to the scalar twin.
+Only the data of the twin is imported (profiles, parameter defaults, propeller coefficients, constants), so
+the math here is a second implementation; tests/batch/test_batch_bit_identity.py locks it to the scalar twin.
 """
 
 from __future__ import annotations
@@ -138,9 +138,8 @@ class BatchStabilizer(Lanes):
         for group, axes in (("posCtlPid", ("x", "y", "z")), ("velCtlPid", ("vx", "vy", "vz"))):
             for a in axes:
                 filt = Lpf2p(n, self._pos_lpf, dt) if self._pos_lpf is not None else None
-                self.pos[a] = BatchPid(
-                    gains(group, a, False), dt_pos, num(DEFAULT_PID_INTEGRATION_LIMIT), d_filter=filt, **pid_kw
-                )
+                limit = num(DEFAULT_PID_INTEGRATION_LIMIT)
+                self.pos[a] = BatchPid(gains(group, a, False), dt_pos, limit, d_filter=filt, **pid_kw)
         self.thrust_base = column([num(int(v["posCtlPid.thrustBase"])) for v in lanes], dt)
         self.thrust_min = column([num(int(v["posCtlPid.thrustMin"])) for v in lanes], dt)
         self.r_limit, self.p_limit = par("posCtlPid.rLimit"), par("posCtlPid.pLimit")

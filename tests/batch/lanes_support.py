@@ -81,8 +81,15 @@ def varied_lanes(release: str, preset: str, n: int, duration_ms: int, seed: int)
         pwm_source = "pwm" if release == "seed-simulink" and i % 2 == 1 else "m"
         lanes.append(
             LaneConfig(
-                _schedule(rng, duration_ms, start), duration_ms, preset, release, plant, controller,
-                record=True, pwm_source=pwm_source, label=f"{release}/{preset}/{i}",
+                _schedule(rng, duration_ms, start),
+                duration_ms,
+                preset,
+                release,
+                plant,
+                controller,
+                record=True,
+                pwm_source=pwm_source,
+                label=f"{release}/{preset}/{i}",
             )  # fmt: skip
         )
     return lanes
@@ -125,7 +132,7 @@ def bit_differences(config: LaneConfig, batch, scalar) -> list[str]:
         r, c = diff[0]
         cols = sorted({scalar.columns[j] for j in diff[:, 1]})
         out.append(
-            f"first differing sample t = {a[r, 0]:.3f} s, {scalar.columns[c]}: {b[r, c]!r} vs scalar {a[r, c]!r};"
-            f" channels {cols}"
+            f"first differing sample t = {a[r, 0]:.3f} s, {scalar.columns[c]}: {b[r, c]!r}"
+            f" vs scalar {a[r, c]!r}; channels {cols}"
         )
     return [f"{config.label}: {m}" for m in out]
