@@ -96,14 +96,18 @@ class _Group:
     """One engine: lanes of one release, plant kind and PWM source."""
 
     def __init__(
-        self, configs: list[LaneConfig], target: LogTarget | None, interval: int, diagnostics: tuple[str, ...]
+        self,
+        configs: list[LaneConfig],
+        params: list,
+        target: LogTarget | None,
+        interval: int,
+        diagnostics: tuple[str, ...],
     ) -> None:
         self.configs = configs
         self.diagnostics = diagnostics
         self.columns = (*RECORD_COLUMNS, *diagnostics)
         first = configs[0]
         self.pwm_source = first.pwm_source
-        params = [params_for_preset(c.preset, **c.plant) for c in configs]
         self.plant = BatchPlant(params)
         self.twin = BatchStabilizer(first.release, [c.controller for c in configs])
         self.metrics = Metrics(len(configs), target)
@@ -259,12 +263,27 @@ def run_batch(
         raise ValueError(f"unknown diagnostics {unknown}; known: {', '.join(DIAGNOSTICS)}")
     target = LogTarget(log) if log is not None else None
     groups: dict[tuple, list[int]] = {}
+    cache: dict[tuple, Any] = {}
+    params = []
     for i, c in enumerate(configs):
-        kind = PlantKind.of(params_for_preset(c.preset, **c.plant))
-        groups.setdefault((c.release, kind, c.pwm_source), []).append(i)
+        key = (c.preset, tuple(sorted(c.plant.items())))
+        try:
+            p = cache[key]
+        except KeyError:
+            p = cache[key] = params_for_preset(c.preset, **c.plant)
+        except TypeError:  # an unhashable override value: validated (and rejected) below
+            p = params_for_preset(c.preset, **c.plant)
+        params.append(p)
+        groups.setdefault((c.release, PlantKind.of(p), c.pwm_source), []).append(i)
     out: list[LaneResult | None] = [None] * len(configs)
     for ids in groups.values():
-        group = _Group([configs[i] for i in ids], target, record_interval_ms, tuple(diagnostics))
+        group = _Group(
+            [configs[i] for i in ids],
+            [params[i] for i in ids],
+            target,
+            record_interval_ms,
+            tuple(diagnostics),
+        )
         wall0 = time.perf_counter()
         group.run()
         wall = time.perf_counter() - wall0

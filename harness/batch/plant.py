@@ -66,12 +66,13 @@ def _voltage_fn(battery: str):
     raise ValueError(f"the batch plant has no battery model {battery!r}")
 
 
-def _wrench(w1, w2, w3, w4, k_t, k_q, arm):
+def _wrench(w1, w2, w3, w4, k_t, k_q, arm_kt):
+    """rotors.body_wrench; arm_kt = arm * k_t, the product its `arm * k_t * (...)` forms first."""
     s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4
     return (
         k_t * (s1 + s2 + s3 + s4),
-        arm * k_t * (-s1 - s2 + s3 + s4),
-        arm * k_t * (-s1 + s2 + s3 - s4),
+        arm_kt * (-s1 - s2 + s3 + s4),
+        arm_kt * (-s1 + s2 + s3 - s4),
         k_q * (-s1 + s2 - s3 + s4),
     )
 
@@ -143,6 +144,7 @@ class BatchPlant(Lanes):
         self.stops = np.array([p.motor_stops_at_zero for p in params], dtype=bool)
         self._jr_lanes = self.j_rotor != 0.0 if kind.lag else np.zeros(len(params), dtype=bool)
         self._jr_mode = "all" if self._jr_lanes.all() else ("some" if self._jr_lanes.any() else "none")
+        self._any_stops = bool(self.stops.any())
         self._derive()
         self.reset()
 
@@ -160,6 +162,7 @@ class BatchPlant(Lanes):
         self.j22, self.j23, self.j33 = c22 / det, c23 / det, c33 / det
         self.inv_m = 1.0 / self.mass
         self.arm = 0.5 * self.d
+        self.arm_kt = self.arm * self.k_t
         self.weight = self.mass * self.g
         self.inv_vn = 1.0 / self.v_nominal
         self.inv_tau = 1.0 / self.tau_motor if self.kind.lag else np.zeros_like(self.mass)
@@ -194,7 +197,11 @@ class BatchPlant(Lanes):
         base = []
         for m in (m1, m2, m3, m4):
             b = (slope * m + offset) * RPM_TO_RAD_S
-            base.append(np.where(stops & (m <= 0), 0.0, b))
+            if self._any_stops:
+                off = stops & (m <= 0)
+                if off.any():
+                    b = np.where(off, 0.0, b)
+            base.append(b)
         b1, b2, b3, b4 = self.base = tuple(base)
         kt, arm = self.k_t, self.arm
         t1, t2, t3, t4 = kt * b1 * b1, kt * b2 * b2, kt * b3 * b3, kt * b4 * b4
@@ -223,11 +230,12 @@ class BatchPlant(Lanes):
         ex = tx - (wq * hz - wr * hy)
         ey = ty - (wr * hx - wp * hz)
         ez = tz - (wp * hy - wq * hx)
-        fs = f * self.inv_m / (qw * qw + qx * qx + qy * qy + qz * qz)
+        ww, xx, yy, zz = qw * qw, qx * qx, qy * qy, qz * qz  # each square once: the same values
+        fs = f * self.inv_m / (ww + xx + yy + zz)
         return (
             fs * 2.0 * (qx * qz + qw * qy),
             fs * 2.0 * (qy * qz - qw * qx),
-            fs * (qw * qw - qx * qx - qy * qy + qz * qz) - self.g,
+            fs * (ww - xx - yy + zz) - self.g,
             -0.5 * (qx * wp + qy * wq + qz * wr),
             0.5 * (qw * wp + qy * wr - qz * wq),
             0.5 * (qw * wq - qx * wr + qz * wp),
@@ -244,7 +252,7 @@ class BatchPlant(Lanes):
         return new if self._jr_mode == "all" else np.where(self._jr_lanes, new, tz)
 
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
-        inv_vn, kt, kq, arm, weight = self.inv_vn, self.k_t, self.k_q, self.arm, self.weight
+        inv_vn, kt, kq, arm, weight = self.inv_vn, self.k_t, self.k_q, self.arm_kt, self.weight
         lag, inv_tau = self.kind.lag, self.inv_tau
         f0, tx0, ty0, tz0 = self.wrench0
         b1, b2, b3, b4 = self.base
@@ -261,14 +269,13 @@ class BatchPlant(Lanes):
                     (b3 * s1 - o3) * inv_tau, (b4 * s1 - o4) * inv_tau,
                 )  # fmt: skip
                 e1, e2, e3, e4 = o1 + h2 * d1a, o2 + h2 * d2a, o3 + h2 * d3a, o4 + h2 * d4a
+                c1, c2, c3, c4 = b1 * s2, b2 * s2, b3 * s2, b4 * s2  # used by stages b and c
                 d1b, d2b, d3b, d4b = (
-                    (b1 * s2 - e1) * inv_tau, (b2 * s2 - e2) * inv_tau,
-                    (b3 * s2 - e3) * inv_tau, (b4 * s2 - e4) * inv_tau,
+                    (c1 - e1) * inv_tau, (c2 - e2) * inv_tau, (c3 - e3) * inv_tau, (c4 - e4) * inv_tau,
                 )  # fmt: skip
                 g1, g2, g3, g4 = o1 + h2 * d1b, o2 + h2 * d2b, o3 + h2 * d3b, o4 + h2 * d4b
                 d1c, d2c, d3c, d4c = (
-                    (b1 * s2 - g1) * inv_tau, (b2 * s2 - g2) * inv_tau,
-                    (b3 * s2 - g3) * inv_tau, (b4 * s2 - g4) * inv_tau,
+                    (c1 - g1) * inv_tau, (c2 - g2) * inv_tau, (c3 - g3) * inv_tau, (c4 - g4) * inv_tau,
                 )  # fmt: skip
                 k1, k2, k3, k4 = o1 + dt * d1c, o2 + dt * d2c, o3 + dt * d3c, o4 + dt * d4c
                 d1d, d2d, d3d, d4d = (
@@ -362,7 +369,7 @@ class BatchPlant(Lanes):
             setattr(self, name, value)
 
     def _run_seed(self, t: float, dt: float, n: int) -> None:
-        inv_vn, kt, kq, arm, weight = self.inv_vn, self.k_t, self.k_q, self.arm, self.weight
+        inv_vn, kt, kq, arm, weight = self.inv_vn, self.k_t, self.k_q, self.arm_kt, self.weight
         lag, inv_tau = self.kind.lag, self.inv_tau
         f0, tx0, ty0, tz0 = self.wrench0
         b1, b2, b3, b4 = self.base

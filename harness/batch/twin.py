@@ -50,6 +50,18 @@ def trunc_int32(x: np.ndarray) -> np.ndarray:
         return np.where(ok, np.where(ok, t, 0.0).astype(np.int64), INT32_MIN)
 
 
+def c_int(x: np.ndarray) -> np.ndarray:
+    """(4, N) floats -> ints as the twin converts the four motors of a lane: Python's int() (truncation)
+    when all four are finite, else trunc_int32 on all four (the scalar code's fallback after int() raised)."""
+    finite = np.isfinite(x)
+    if finite.all():
+        return x.astype(np.int64)
+    lane_bad = ~finite.all(axis=0)
+    with np.errstate(invalid="ignore"):
+        plain = np.where(finite, x, 0).astype(np.int64)
+    return np.where(lane_bad, trunc_int32(x), plain)
+
+
 def saturate_int16(v: np.ndarray) -> np.ndarray:
     """saturate_signed_int16: clamp to +-32767, NaN -> 0, else truncation toward zero."""
     clean = np.where(v != v, 0, v)
@@ -392,7 +404,8 @@ class BatchStabilizer(Lanes):
         p = np.trunc(self.control_pitch.astype(f32) / half)
         y = self.control_yaw.astype(f32)
         t = self.control_thrust
-        u = (((t - r) + p) + y, ((t - r) - p) - y, ((t + r) - p) + y, ((t + r) + p) - y)
+        # motors as rows (4, N): one operation per step of the formula for all four
+        u = np.stack((((t - r) + p) + y, ((t - r) - p) - y, ((t + r) - p) + y, ((t + r) + p) - y))
         if self.profile.vbat_lpf:
             sv = self.vbat_filtered
             sv = sv + (f32(VBAT_LPF_GAIN) * (vbat - sv))
@@ -400,15 +413,15 @@ class BatchStabilizer(Lanes):
             v = sv
         else:
             v = vbat
-        ui = [trunc_int32(m) for m in u]
-        self.u = np.stack(ui, axis=1)
+        ui = c_int(u)
+        self.u = ui.T
         with np.errstate(all="ignore"):
             comp = self._cubic if self.profile.battery_law == "cubic" else self._quadratic
-            bc = np.stack([trunc_int32(comp(m.astype(f32), v)) for m in ui], axis=1)
-        highest = np.maximum(bc.max(axis=1), 0)
+            bc = c_int(comp(ui.astype(f32), v))
+        highest = np.maximum(bc.max(axis=0), 0)
         reduction = np.where(highest > UINT16_MAX, highest - UINT16_MAX, 0)
-        t = bc - reduction[:, None]
-        self.m = np.where(t < 0, 0, t)
+        t = bc - reduction
+        self.m = np.where(t < 0, 0, t).T
         self.capped = highest > UINT16_MAX
 
     @staticmethod
