@@ -121,27 +121,21 @@ class BatchPid(Lanes):
             if flag:
                 self.error = where(mask, desired - measured, self.error)
             error = self.error
-        out_p = self.kp * error
-        output = zero + out_p
-        if self.d_on_measurement:
-            delta = -(measured - self.prev)
-            if flag:
-                delta = wrap180(delta, self.k180, self.k360)
-            rate = delta / dt
-        else:
+        if not self.d_on_measurement:
             rate = (error - self.prev) / dt
+        elif flag:
+            rate = wrap180(-(measured - self.prev), self.k180, self.k360) / dt
+        else:
+            rate = -(measured - self.prev) / dt
         deriv = self.d_filter.apply(rate, mask) if self.d_filter is not None else rate
         deriv = np.where(deriv != deriv, zero, deriv)
-        output = output + (self.kd * deriv)
+        # (((0 + P) + D) + I) + FF, the firmware's order
+        output = (zero + (self.kp * error)) + (self.kd * deriv)
         integ = self.integ + (error * dt)
-        i_limit = self.i_limit
-        if self.integral_limit_on_state:
-            if i_limit != zero:
-                integ = constrain(integ, -i_limit, i_limit)
-            out_i = self.ki * integ
-        else:  # seed-simulink: the state winds up, the integrator's output is saturated
-            out_i = self.ki * (constrain(integ, -i_limit, i_limit) if i_limit != zero else integ)
-        output = output + out_i
+        limited = constrain(integ, -self.i_limit, self.i_limit) if self.i_limit != zero else integ
+        if self.integral_limit_on_state:  # the firmware clamps the state; the seed lets it wind up
+            integ = limited
+        output = output + (self.ki * limited)
         output = output + (self.kff * desired)
         limit = self.output_limit
         if isinstance(limit, np.ndarray):

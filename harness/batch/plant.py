@@ -18,7 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from crazyflie_plant.battery import DOUBLE_EXP, POLY_COEFFS
+from crazyflie_plant.model import _invert3
 from crazyflie_plant.params import PlantParams
+from crazyflie_plant.rigid_body import quat_mul  # plain arithmetic: the scalar code serves arrays as it is
 from crazyflie_plant.rotors import RPM_TO_RAD_S
 
 from harness.batch.lanes import Lanes, column
@@ -68,13 +70,52 @@ def _voltage_fn(battery: str):
 
 def _wrench(w1, w2, w3, w4, k_t, k_q, arm_kt):
     """rotors.body_wrench; arm_kt = arm * k_t, the product its `arm * k_t * (...)` forms first."""
-    s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4
-    return (
-        k_t * (s1 + s2 + s3 + s4),
-        arm_kt * (-s1 - s2 + s3 + s4),
-        arm_kt * (-s1 + s2 + s3 - s4),
-        k_q * (-s1 + s2 - s3 + s4),
+    sq = (w1 * w1, w2 * w2, w3 * w3, w4 * w4)
+    return k_t * _total(sq), arm_kt * _roll_mix(sq), arm_kt * _pitch_mix(sq), k_q * _yaw_reaction(sq)
+
+
+# The four sums of the quad-X rotor layout (rotors.py), left to right as the scalar model adds.
+def _total(t: tuple):
+    return t[0] + t[1] + t[2] + t[3]
+
+
+def _roll_mix(t: tuple):
+    return -t[0] - t[1] + t[2] + t[3]
+
+
+def _pitch_mix(t: tuple):
+    return -t[0] + t[1] + t[2] - t[3]
+
+
+def _advance(y: tuple, h: float, rate: tuple) -> tuple:
+    """An RK4 stage's argument, y + h·k, component by component."""
+    return tuple(a + h * b for a, b in zip(y, rate, strict=True))
+
+
+def _rk4(y: tuple, h6: float, k1: tuple, k2: tuple, k3: tuple, k4: tuple) -> tuple:
+    """The classical combination y + h/6·(k1 + 2·(k2 + k3) + k4), summed in the scalar model's order."""
+    return tuple(a + h6 * (p + 2.0 * (q + r) + s) for a, p, q, r, s in zip(y, k1, k2, k3, k4, strict=True))
+
+
+def _rk4_position(pos: tuple, v: tuple, dt: float, hh6: float, k1: tuple, k2: tuple, k3: tuple) -> tuple:
+    """p + (dt·v + dt·h/6·(a1 + a2 + a3)): the quaternion-rk4 position update (ṗ = v, v̇ = a)."""
+    return tuple(
+        p + (dt * u + hh6 * (a1 + a2 + a3))
+        for p, u, a1, a2, a3 in zip(pos, v, k1[:3], k2[:3], k3[:3], strict=True)
     )
+
+
+def _seed_position(pos, v, h2: float, dt: float, h6: float, k1: tuple, k2: tuple, k3: tuple) -> tuple:
+    """The seed path's position update: ṗ = v evaluated at the four stages, then combined."""
+    return tuple(
+        p + h6 * (u + 2.0 * ((u + h2 * a1) + (u + h2 * a2)) + (u + dt * a3))
+        for p, u, a1, a2, a3 in zip(pos, v, k1[:3], k2[:3], k3[:3], strict=True)
+    )
+
+
+def _yaw_reaction(d: tuple):
+    """−d1 + d2 − d3 + d4: the drag torques' and rotor reactions' sign, M1 and M3 spin counter-clockwise."""
+    return -d[0] + d[1] - d[2] + d[3]
 
 
 def quat_to_euler(qw, qx, qy, qz):
@@ -95,17 +136,6 @@ def quat_from_yaw(yaw):
     half = 0.5 * yaw
     zero = np.zeros_like(yaw)
     return lm.cos(half), zero, zero.copy(), lm.sin(half)
-
-
-def quat_mul(a, b):
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    )
 
 
 def quat_exp_rate(p, q, r, dt):
@@ -149,17 +179,11 @@ class BatchPlant(Lanes):
         self.reset()
 
     def _derive(self) -> None:
-        # _invert3 of model.py, per lane
-        a11, a12, a13, a22, a23, a33 = self.ixx, self.ixy, self.ixz, self.iyy, self.iyz, self.izz
-        c11 = a22 * a33 - a23 * a23
-        c12 = a13 * a23 - a12 * a33
-        c13 = a12 * a23 - a13 * a22
-        det = a11 * c11 + a12 * c12 + a13 * c13
-        c22 = a11 * a33 - a13 * a13
-        c23 = a12 * a13 - a11 * a23
-        c33 = a11 * a22 - a12 * a12
-        self.j11, self.j12, self.j13 = c11 / det, c12 / det, c13 / det
-        self.j22, self.j23, self.j33 = c22 / det, c23 / det, c33 / det
+        # the inverse inertia by the scalar model's own cofactor formula (plain arithmetic: it takes arrays)
+        matrix = (
+            (self.ixx, self.ixy, self.ixz), (self.ixy, self.iyy, self.iyz), (self.ixz, self.iyz, self.izz)
+        )  # fmt: skip
+        self.j11, self.j12, self.j13, self.j22, self.j23, self.j33 = _invert3(matrix)
         self.inv_m = 1.0 / self.mass
         self.arm = 0.5 * self.d
         self.arm_kt = self.arm * self.k_t
@@ -202,14 +226,14 @@ class BatchPlant(Lanes):
                 if off.any():
                     b = np.where(off, 0.0, b)
             base.append(b)
-        b1, b2, b3, b4 = self.base = tuple(base)
-        kt, arm = self.k_t, self.arm
-        t1, t2, t3, t4 = kt * b1 * b1, kt * b2 * b2, kt * b3 * b3, kt * b4 * b4
+        self.base = tuple(base)
+        # the wrench at the nominal voltage: thrusts first, then their sums (model.Plant.set_pwm's order)
+        thrusts = tuple(self.k_t * b * b for b in base)
         self.wrench0 = (
-            t1 + t2 + t3 + t4,
-            arm * (-t1 - t2 + t3 + t4),
-            arm * (-t1 + t2 + t3 - t4),
-            self.k_q * (-b1 * b1 + b2 * b2 - b3 * b3 + b4 * b4),
+            _total(thrusts),
+            self.arm * _roll_mix(thrusts),
+            self.arm * _pitch_mix(thrusts),
+            self.k_q * _yaw_reaction(tuple(b * b for b in base)),
         )
 
     # ------------------------------------------------------------------ stepping
@@ -251,50 +275,40 @@ class BatchPlant(Lanes):
         new = tz + self.j_rotor * jr_term
         return new if self._jr_mode == "all" else np.where(self._jr_lanes, new, tz)
 
+    def _step_constants(self, dt: float) -> tuple:
+        return (
+            self.inv_vn, self.k_t, self.k_q, self.arm_kt, self.weight, self.kind.lag, self.inv_tau,
+            self.base, 0.5 * dt, dt / 6.0,
+        )  # fmt: skip
+
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
-        inv_vn, kt, kq, arm, weight = self.inv_vn, self.k_t, self.k_q, self.arm_kt, self.weight
-        lag, inv_tau = self.kind.lag, self.inv_tau
+        inv_vn, kt, kq, arm, weight, lag, inv_tau, base, h2, h6 = self._step_constants(dt)
         f0, tx0, ty0, tz0 = self.wrench0
-        b1, b2, b3, b4 = self.base
-        h2, h6 = 0.5 * dt, dt / 6.0
         for k in range(n):
             tk = t + k * dt
             s1 = self.voltage(tk) * inv_vn
             s2 = self.voltage(tk + h2) * inv_vn
             s3 = self.voltage(tk + dt) * inv_vn
-            o1, o2, o3, o4 = self.o1, self.o2, self.o3, self.o4
+            o = (self.o1, self.o2, self.o3, self.o4)
             if lag:
-                d1a, d2a, d3a, d4a = (
-                    (b1 * s1 - o1) * inv_tau, (b2 * s1 - o2) * inv_tau,
-                    (b3 * s1 - o3) * inv_tau, (b4 * s1 - o4) * inv_tau,
-                )  # fmt: skip
-                e1, e2, e3, e4 = o1 + h2 * d1a, o2 + h2 * d2a, o3 + h2 * d3a, o4 + h2 * d4a
-                c1, c2, c3, c4 = b1 * s2, b2 * s2, b3 * s2, b4 * s2  # used by stages b and c
-                d1b, d2b, d3b, d4b = (
-                    (c1 - e1) * inv_tau, (c2 - e2) * inv_tau, (c3 - e3) * inv_tau, (c4 - e4) * inv_tau,
-                )  # fmt: skip
-                g1, g2, g3, g4 = o1 + h2 * d1b, o2 + h2 * d2b, o3 + h2 * d3b, o4 + h2 * d4b
-                d1c, d2c, d3c, d4c = (
-                    (c1 - g1) * inv_tau, (c2 - g2) * inv_tau, (c3 - g3) * inv_tau, (c4 - g4) * inv_tau,
-                )  # fmt: skip
-                k1, k2, k3, k4 = o1 + dt * d1c, o2 + dt * d2c, o3 + dt * d3c, o4 + dt * d4c
-                d1d, d2d, d3d, d4d = (
-                    (b1 * s3 - k1) * inv_tau, (b2 * s3 - k2) * inv_tau,
-                    (b3 * s3 - k3) * inv_tau, (b4 * s3 - k4) * inv_tau,
-                )  # fmt: skip
-                fa, txa, tya, tza = _wrench(o1, o2, o3, o4, kt, kq, arm)
-                fb, txb, tyb, tzb = _wrench(e1, e2, e3, e4, kt, kq, arm)
-                fc, txc, tyc, tzc = _wrench(g1, g2, g3, g4, kt, kq, arm)
-                fd, txd, tyd, tzd = _wrench(k1, k2, k3, k4, kt, kq, arm)
-                tza = self._add_jr(tza, -d1a + d2a - d3a + d4a)
-                tzb = self._add_jr(tzb, -d1b + d2b - d3b + d4b)
-                tzc = self._add_jr(tzc, -d1c + d2c - d3c + d4c)
-                tzd = self._add_jr(tzd, -d1d + d2d - d3d + d4d)
+                # rotor speeds at the four RK4 stages (their ODE does not depend on the body)
+                mid = tuple(b * s2 for b in base)  # stages b and c share b * s2
+                da = tuple((b * s1 - w) * inv_tau for b, w in zip(base, o, strict=True))
+                e = _advance(o, h2, da)
+                db = tuple((c - w) * inv_tau for c, w in zip(mid, e, strict=True))
+                g = _advance(o, h2, db)
+                dc = tuple((c - w) * inv_tau for c, w in zip(mid, g, strict=True))
+                kk = _advance(o, dt, dc)
+                dd = tuple((b * s3 - w) * inv_tau for b, w in zip(base, kk, strict=True))
+                fa, txa, tya, tza = _wrench(*o, kt, kq, arm)
+                fb, txb, tyb, tzb = _wrench(*e, kt, kq, arm)
+                fc, txc, tyc, tzc = _wrench(*g, kt, kq, arm)
+                fd, txd, tyd, tzd = _wrench(*kk, kt, kq, arm)
+                # the motors' reaction to accelerating the rotors, signed like their drag torques
+                tza, tzb = self._add_jr(tza, _yaw_reaction(da)), self._add_jr(tzb, _yaw_reaction(db))
+                tzc, tzd = self._add_jr(tzc, _yaw_reaction(dc)), self._add_jr(tzd, _yaw_reaction(dd))
                 # resting lanes update their rotors by the same combination, so this is unconditional
-                self.o1 = o1 + h6 * (d1a + 2.0 * (d1b + d1c) + d1d)
-                self.o2 = o2 + h6 * (d2a + 2.0 * (d2b + d2c) + d2d)
-                self.o3 = o3 + h6 * (d3a + 2.0 * (d3b + d3c) + d3d)
-                self.o4 = o4 + h6 * (d4a + 2.0 * (d4b + d4c) + d4d)
+                self.o1, self.o2, self.o3, self.o4 = _rk4(o, h6, da, db, dc, dd)
             else:
                 sa, sb, sd = s1 * s1, s2 * s2, s3 * s3
                 fa = f0 * sa
@@ -305,44 +319,19 @@ class BatchPlant(Lanes):
             rest = self.on_ground & (fa <= weight) if self.on_ground.any() else None
             if rest is not None and rest.all():
                 continue
-            qw, qx, qy, qz = self.qw, self.qx, self.qy, self.qz
-            wp, wq, wr = self.wp, self.wq, self.wr
-            rates = self._rates
-            a1x, a1y, a1z, c1w, c1x, c1y, c1z, r1p, r1q, r1r = rates(
-                fa, txa, tya, tza, qw, qx, qy, qz, wp, wq, wr
-            )
-            a2x, a2y, a2z, c2w, c2x, c2y, c2z, r2p, r2q, r2r = rates(
-                fb, txb, tyb, tzb,
-                qw + h2 * c1w, qx + h2 * c1x, qy + h2 * c1y, qz + h2 * c1z,
-                wp + h2 * r1p, wq + h2 * r1q, wr + h2 * r1r,
-            )  # fmt: skip
-            a3x, a3y, a3z, c3w, c3x, c3y, c3z, r3p, r3q, r3r = rates(
-                fc, txc, tyc, tzc,
-                qw + h2 * c2w, qx + h2 * c2x, qy + h2 * c2y, qz + h2 * c2z,
-                wp + h2 * r2p, wq + h2 * r2q, wr + h2 * r2r,
-            )  # fmt: skip
-            a4x, a4y, a4z, c4w, c4x, c4y, c4z, r4p, r4q, r4r = rates(
-                fd, txd, tyd, tzd,
-                qw + dt * c3w, qx + dt * c3x, qy + dt * c3y, qz + dt * c3z,
-                wp + dt * r3p, wq + dt * r3q, wr + dt * r3r,
-            )  # fmt: skip
+            q = (self.qw, self.qx, self.qy, self.qz)
+            w = (self.wp, self.wq, self.wr)
+            v = (self.vx, self.vy, self.vz)
+            k1 = self._rates(fa, txa, tya, tza, *q, *w)
+            k2 = self._rates(fb, txb, tyb, tzb, *_advance(q, h2, k1[3:7]), *_advance(w, h2, k1[7:]))
+            k3 = self._rates(fc, txc, tyc, tzc, *_advance(q, h2, k2[3:7]), *_advance(w, h2, k2[7:]))
+            k4 = self._rates(fd, txd, tyd, tzd, *_advance(q, dt, k3[3:7]), *_advance(w, dt, k3[7:]))
             hh6 = dt * h6
-            vx, vy, vz = self.vx, self.vy, self.vz
-            new = {
-                "px": self.px + (dt * vx + hh6 * (a1x + a2x + a3x)),
-                "py": self.py + (dt * vy + hh6 * (a1y + a2y + a3y)),
-                "pz": self.pz + (dt * vz + hh6 * (a1z + a2z + a3z)),
-                "vx": vx + h6 * (a1x + 2.0 * (a2x + a3x) + a4x),
-                "vy": vy + h6 * (a1y + 2.0 * (a2y + a3y) + a4y),
-                "vz": vz + h6 * (a1z + 2.0 * (a2z + a3z) + a4z),
-                "wp": wp + h6 * (r1p + 2.0 * (r2p + r3p) + r4p),
-                "wq": wq + h6 * (r1q + 2.0 * (r2q + r3q) + r4q),
-                "wr": wr + h6 * (r1r + 2.0 * (r2r + r3r) + r4r),
-            }
-            qw = qw + h6 * (c1w + 2.0 * (c2w + c3w) + c4w)
-            qx = qx + h6 * (c1x + 2.0 * (c2x + c3x) + c4x)
-            qy = qy + h6 * (c1y + 2.0 * (c2y + c3y) + c4y)
-            qz = qz + h6 * (c1z + 2.0 * (c2z + c3z) + c4z)
+            pos = (self.px, self.py, self.pz)
+            new = dict(zip(("px", "py", "pz"), _rk4_position(pos, v, dt, hh6, k1, k2, k3), strict=True))
+            new.update(zip(("vx", "vy", "vz"), _rk4(v, h6, k1[:3], k2[:3], k3[:3], k4[:3]), strict=True))
+            new.update(zip(("wp", "wq", "wr"), _rk4(w, h6, k1[7:], k2[7:], k3[7:], k4[7:]), strict=True))
+            qw, qx, qy, qz = _rk4(q, h6, k1[3:7], k2[3:7], k3[3:7], k4[3:7])
             inv = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
             new["qw"], new["qx"], new["qy"], new["qz"] = qw * inv, qx * inv, qy * inv, qz * inv
             self._commit(new, rest)
@@ -369,42 +358,33 @@ class BatchPlant(Lanes):
             setattr(self, name, value)
 
     def _run_seed(self, t: float, dt: float, n: int) -> None:
-        inv_vn, kt, kq, arm, weight = self.inv_vn, self.k_t, self.k_q, self.arm_kt, self.weight
-        lag, inv_tau = self.kind.lag, self.inv_tau
+        """SEED_SIMULINK.md §7.6 as crazyflie_plant.model.Plant._run_seed, per lane."""
+        inv_vn, kt, kq, arm, weight, lag, inv_tau, base, h2, h6 = self._step_constants(dt)
         f0, tx0, ty0, tz0 = self.wrench0
-        b1, b2, b3, b4 = self.base
-        h2, h6 = 0.5 * dt, dt / 6.0
 
-        def stage(sv, age, sp, sq, sr, s1, s2, s3, s4, q):
+        def stage(sv, age, w, o, q):
+            """(ax, ay, az, ṗ, q̇, ṙ, rotor accelerations) at one RK4 stage."""
             if lag:
-                f, tx, ty, tz = _wrench(s1, s2, s3, s4, kt, kq, arm)
-                d1, d2, d3, d4 = (
-                    (b1 * sv - s1) * inv_tau, (b2 * sv - s2) * inv_tau,
-                    (b3 * sv - s3) * inv_tau, (b4 * sv - s4) * inv_tau,
-                )  # fmt: skip
+                f, tx, ty, tz = _wrench(*o, kt, kq, arm)
+                d = tuple((b * sv - r) * inv_tau for b, r in zip(base, o, strict=True))
             else:
                 s2v = sv * sv
                 f, tx, ty, tz = f0 * s2v, tx0 * s2v, ty0 * s2v, tz0 * s2v
-                d1 = d2 = d3 = d4 = 0.0
-            qw, qx, qy, qz = quat_mul(q, quat_exp_rate(sp, sq, sr, age))
-            ax, ay, az, _, _, _, _, dp, dq, dr = self._rates(f, tx, ty, tz, qw, qx, qy, qz, sp, sq, sr)
-            return ax, ay, az, dp, dq, dr, d1, d2, d3, d4
+                d = (0.0, 0.0, 0.0, 0.0)
+            qs = quat_mul(q, quat_exp_rate(*w, age))
+            rates = self._rates(f, tx, ty, tz, *qs, *w)
+            return (*rates[:3], *rates[7:], *d)
 
         for k in range(n):
             tk = t + k * dt
             va = self.voltage(tk) * inv_vn
-            o1, o2, o3, o4 = self.o1, self.o2, self.o3, self.o4
+            o = (self.o1, self.o2, self.o3, self.o4)
             rest = None
             if self.on_ground.any():
-                f = _wrench(o1, o2, o3, o4, kt, kq, arm)[0] if lag else f0 * va * va
+                f = _wrench(*o, kt, kq, arm)[0] if lag else f0 * va * va
                 rest = self.on_ground & (f <= weight)
-                if lag:
-                    # resting lanes: one Euler step of the rotors
-                    r1 = o1 + dt * (b1 * va - o1) * inv_tau
-                    r2 = o2 + dt * (b2 * va - o2) * inv_tau
-                    r3 = o3 + dt * (b3 * va - o3) * inv_tau
-                    r4 = o4 + dt * (b4 * va - o4) * inv_tau
-                    rested = (r1, r2, r3, r4)
+                if lag:  # resting lanes: one Euler step of the rotors
+                    rested = tuple(r + dt * (b * va - r) * inv_tau for b, r in zip(base, o, strict=True))
                 if rest.all():
                     if lag:
                         self.o1, self.o2, self.o3, self.o4 = rested
@@ -412,41 +392,23 @@ class BatchPlant(Lanes):
             vb = self.voltage(tk + h2) * inv_vn
             vd = self.voltage(tk + dt) * inv_vn
             q = (self.qw, self.qx, self.qy, self.qz)
-            wp, wq, wr = self.wp, self.wq, self.wr
-            a1x, a1y, a1z, r1p, r1q, r1r, e1, e2, e3, e4 = stage(va, 0.0, wp, wq, wr, o1, o2, o3, o4, q)
-            a2x, a2y, a2z, r2p, r2q, r2r, f1, f2, f3, f4 = stage(
-                vb, h2, wp + h2 * r1p, wq + h2 * r1q, wr + h2 * r1r,
-                o1 + h2 * e1, o2 + h2 * e2, o3 + h2 * e3, o4 + h2 * e4, q,
-            )  # fmt: skip
-            a3x, a3y, a3z, r3p, r3q, r3r, g1, g2, g3, g4 = stage(
-                vb, h2, wp + h2 * r2p, wq + h2 * r2q, wr + h2 * r2r,
-                o1 + h2 * f1, o2 + h2 * f2, o3 + h2 * f3, o4 + h2 * f4, q,
-            )  # fmt: skip
-            a4x, a4y, a4z, r4p, r4q, r4r, k1, k2, k3, k4 = stage(
-                vd, dt, wp + dt * r3p, wq + dt * r3q, wr + dt * r3r,
-                o1 + dt * g1, o2 + dt * g2, o3 + dt * g3, o4 + dt * g4, q,
-            )  # fmt: skip
-            vx, vy, vz = self.vx, self.vy, self.vz
-            new = {
-                "px": self.px + h6 * (vx + 2.0 * ((vx + h2 * a1x) + (vx + h2 * a2x)) + (vx + dt * a3x)),
-                "py": self.py + h6 * (vy + 2.0 * ((vy + h2 * a1y) + (vy + h2 * a2y)) + (vy + dt * a3y)),
-                "pz": self.pz + h6 * (vz + 2.0 * ((vz + h2 * a1z) + (vz + h2 * a2z)) + (vz + dt * a3z)),
-                "vx": vx + h6 * (a1x + 2.0 * (a2x + a3x) + a4x),
-                "vy": vy + h6 * (a1y + 2.0 * (a2y + a3y) + a4y),
-                "vz": vz + h6 * (a1z + 2.0 * (a2z + a3z) + a4z),
-                "wp": wp + h6 * (r1p + 2.0 * (r2p + r3p) + r4p),
-                "wq": wq + h6 * (r1q + 2.0 * (r2q + r3q) + r4q),
-                "wr": wr + h6 * (r1r + 2.0 * (r2r + r3r) + r4r),
-            }
+            w = (self.wp, self.wq, self.wr)
+            v = (self.vx, self.vy, self.vz)
+            k1 = stage(va, 0.0, w, o, q)
+            k2 = stage(vb, h2, _advance(w, h2, k1[3:6]), _advance(o, h2, k1[6:]), q)
+            k3 = stage(vb, h2, _advance(w, h2, k2[3:6]), _advance(o, h2, k2[6:]), q)
+            k4 = stage(vd, dt, _advance(w, dt, k3[3:6]), _advance(o, dt, k3[6:]), q)
+            # p, v, ω, rotors: the classical RK4 combination; ṗ = v at the four stages, summed as the
+            # scalar model sums them
+            pos = (self.px, self.py, self.pz)
+            new = dict(zip(("px", "py", "pz"), _seed_position(pos, v, h2, dt, h6, k1, k2, k3), strict=True))
+            new.update(zip(("vx", "vy", "vz"), _rk4(v, h6, k1[:3], k2[:3], k3[:3], k4[:3]), strict=True))
+            new.update(zip(("wp", "wq", "wr"), _rk4(w, h6, k1[3:6], k2[3:6], k3[3:6], k4[3:6]), strict=True))
             if lag:
-                o1n = o1 + h6 * (e1 + 2.0 * (f1 + g1) + k1)
-                o2n = o2 + h6 * (e2 + 2.0 * (f2 + g2) + k2)
-                o3n = o3 + h6 * (e3 + 2.0 * (f3 + g3) + k3)
-                o4n = o4 + h6 * (e4 + 2.0 * (f4 + g4) + k4)
+                moved = _rk4(o, h6, k1[6:], k2[6:], k3[6:], k4[6:])
                 if rest is not None:
-                    moved = (o1n, o2n, o3n, o4n)
-                    o1n, o2n, o3n, o4n = (np.where(rest, r, o) for r, o in zip(rested, moved, strict=True))
-                self.o1, self.o2, self.o3, self.o4 = o1n, o2n, o3n, o4n
+                    moved = tuple(np.where(rest, r, m) for r, m in zip(rested, moved, strict=True))
+                self.o1, self.o2, self.o3, self.o4 = moved
             qn = normalised(*quat_mul(q, quat_exp_rate(new["wp"], new["wq"], new["wr"], dt)))
             new["qw"], new["qx"], new["qy"], new["qz"] = qn
             self._commit(new, rest)
