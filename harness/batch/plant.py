@@ -4,7 +4,9 @@ Every expression below is the scalar model's, term for term and in the same orde
 right; numpy's float64 element-wise +, -, *, / and sqrt are the same IEEE operations), so each lane is
 bit-identical to a scalar Plant with that lane's parameters. The scalar branches become masks: the floor
 (resting lanes keep their state, touchdown lanes are levelled), the motor stop at PWM 0, the rotor
-inertia. sin, cos, atan2 and asin are glibc's through harness.batch.vlibm, as math's are.
+inertia. sin, cos, atan2 and asin are glibc's through harness.batch.vlibm, as math's are. Two scalar
+helpers that are plain arithmetic (rigid_body.quat_mul, model._invert3) take the arrays as they are, so that
+math stays written once.
 
 Structural settings (attitude update, motor lag on or off, battery model, floor, dt_max) are one per batch;
 run_batch groups lanes by them. The battery models are functions of time only, so each voltage is computed

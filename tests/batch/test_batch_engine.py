@@ -1,0 +1,133 @@
+"""run_batch's API and its on-the-fly metrics, checked against the scalar path's own samples.
+
+Expected values are computed from a scalar run_direct flight sampled every 1 ms (tilt from roll and pitch,
+speed from the velocity, saturation from the PWM) and from harness.validation.rmse_against_log, the
+validation's definition, not from the batch code.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from harness.batch import LaneConfig, run_batch, schedule_of
+from harness.direct import make_models, run_direct
+from harness.flightlog import load_flight_log
+from harness.setpoints import load_setpoints, schedule_from_table
+from harness.validation import DEFAULT_LOG, INITIAL_POSE, rmse_against_log
+
+DURATION_MS = 2500
+
+
+@pytest.fixture(scope="module")
+def log():
+    return load_flight_log(DEFAULT_LOG)
+
+
+def _lane(log, plant: dict | None = None, **controller) -> LaneConfig:
+    schedule = schedule_from_table(log, "validation log")
+    pose = {**INITIAL_POSE, **(plant or {})}
+    return LaneConfig(schedule, DURATION_MS, "paper-text", "2023.11", pose, controller)
+
+
+def test_rmse_equals_the_validations(log) -> None:
+    got = run_batch([_lane(log)], log=log)[0]
+    plant, ctrl = make_models("paper-text", "2023.11", INITIAL_POSE)
+    scalar = run_direct(plant, ctrl, schedule_from_table(log, "log"), DURATION_MS, progress=False)
+    want = rmse_against_log(scalar, log)
+    assert got.metrics["rmse_samples"] == DURATION_MS // 10 + 1
+    for key, value in want.items():
+        assert got.metrics["rmse"][key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+
+def test_tilt_speed_and_saturation_over_every_tick(log) -> None:
+    # a 2.6 V battery and thrustBase 60000 drive the compensated motors into the cap for part of the flight
+    weak = {"battery": "constant", "v_constant": 2.6}
+    got = run_batch([_lane(log, weak, **{"posCtlPid.thrustBase": 60000})])[0]
+    plant, ctrl = make_models("paper-text", "2023.11", {**INITIAL_POSE, **weak})
+    ctrl.set_param("posCtlPid.thrustBase", 60000)
+    s = run_direct(
+        plant, ctrl, schedule_from_table(log, "log"), DURATION_MS, record_interval_ms=1, progress=False
+    )
+    tilt = np.degrees(np.arccos(np.cos(s["roll"]) * np.cos(s["pitch"])))
+    speed = np.sqrt(s["vx"] ** 2 + s["vy"] ** 2 + s["vz"] ** 2)
+    pwm = np.stack([s[f"m{k}"] for k in range(1, 5)], axis=1)
+    saturated = np.count_nonzero(pwm.max(axis=1) >= 65535) / 1000.0
+    assert saturated > 0.05, "the flight does not saturate: the test lost its point"
+    assert got.metrics["max_tilt_deg"] == pytest.approx(tilt.max(), abs=1e-6)
+    assert got.metrics["max_speed_m_s"] == pytest.approx(speed.max(), rel=1e-12)
+    assert got.metrics["saturation_s"] == pytest.approx(saturated, abs=1e-9)
+
+
+def test_a_diverging_lane_stops_alone() -> None:
+    hover = ([0], [True], [0.0], [0.0], [0.5], [0.0])  # and a roll rate at start: the flip needs a push
+    schedule = schedule_of(hover)
+    lanes = [
+        LaneConfig(
+            schedule,
+            1500,
+            "best",
+            "2026.08",
+            {**INITIAL_POSE, "p0": 0.3},
+            {"pid_rate.roll_kp": kp},
+            label=str(kp),
+        )
+        for kp in (250.0, -2500.0, 200.0)
+    ]
+    results = run_batch(lanes)
+    assert [r.status for r in results] == ["ok", "diverged", "ok"]
+    assert [r.t_stop_s for r in results][::2] == [1.5, 1.5]
+    assert 0.0 < results[1].t_stop_s < 1.5
+    assert "diverged" in results[1].cause and "attitude past 90 deg" in results[1].cause
+    assert results[1].metrics["max_tilt_deg"] > 45.0
+    with pytest.raises(KeyError, match="not recorded"):
+        results[0]["x"]
+
+
+def test_lanes_of_different_kinds_come_back_in_order() -> None:
+    schedule, _ = load_setpoints(DEFAULT_LOG)
+    kinds = [("paper-text", "2023.11"), ("paper-simulink", "seed-simulink"), ("best", "2026.08")]
+    lanes = [
+        LaneConfig(schedule, 300 + 100 * i, p, r, dict(INITIAL_POSE), label=f"{p}/{r}")
+        for i, (p, r) in enumerate(kinds * 2)
+    ]
+    results = run_batch(lanes)
+    assert [r.label for r in results] == [c.label for c in lanes]
+    assert [r.t_stop_s for r in results] == [c.duration_ms / 1000 for c in lanes]
+
+
+def test_setpoints_as_arrays_equal_the_schedule() -> None:
+    times, active = [0, 200, 900], [False, True, True]
+    x, y, z, yaw = [0.0, 0.0, 0.2], [0.0, 0.0, 0.0], [0.0, 0.5, 0.6], [0.0, 0.0, math.pi / 2]
+    a = LaneConfig((times, active, x, y, z, yaw), 1200, "paper-text", "2023.11", record=True)
+    b = LaneConfig(schedule_of((times, active, x, y, z, yaw)), 1200, "paper-text", "2023.11", record=True)
+    ra, rb = run_batch([a, b])
+    assert np.array_equal(ra.data, rb.data)
+    assert ra["z"][-1] > 0.3  # it took off
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"duration_ms": -1}, "duration_ms"),
+        ({"pwm_source": "x"}, "pwm_source"),
+        ({"preset": "nope"}, "unknown plant preset"),
+        ({"release": "1999.01"}, "unknown release"),
+        ({"plant": {"mass": -1.0}}, "mass must be > 0"),
+        ({"controller": {"pid_rate.nope": 1.0}}, "unknown controller parameter"),
+        ({"setpoints": "file.csv"}, "setpoints must be"),
+    ],
+)
+def test_bad_configs_are_named(change: dict, message: str) -> None:
+    schedule, _ = load_setpoints(DEFAULT_LOG)
+    fields = {"setpoints": schedule, "duration_ms": 100, **change}
+    with pytest.raises(ValueError, match=message):
+        run_batch([LaneConfig(**fields)])
+
+
+def test_unknown_diagnostic_is_named() -> None:
+    schedule, _ = load_setpoints(DEFAULT_LOG)
+    with pytest.raises(ValueError, match="unknown diagnostics"):
+        run_batch([LaneConfig(schedule, 10)], diagnostics=("nope",))
