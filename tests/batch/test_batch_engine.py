@@ -131,3 +131,19 @@ def test_unknown_diagnostic_is_named() -> None:
     schedule, _ = load_setpoints(DEFAULT_LOG)
     with pytest.raises(ValueError, match="unknown diagnostics"):
         run_batch([LaneConfig(schedule, 10)], diagnostics=("nope",))
+
+
+def test_rmse_wraps_the_yaw_error() -> None:
+    """179 deg against a logged -179 deg is a 2 deg error, as the validation scores it."""
+    from types import SimpleNamespace
+
+    from harness.batch.metrics import LogTarget, Metrics
+
+    log = {"t_s": np.array([0.0])}
+    log.update({c: np.array([0.0]) for c in ("x_m", "y_m", "z_m", "roll_deg", "pitch_deg")})
+    log.update({"yaw_deg": np.array([-179.0]), **{f"m{k}_pwm": np.array([0.0]) for k in range(1, 5)}})
+    zero = np.zeros(1)
+    plant = SimpleNamespace(x=zero, y=zero, z=zero, roll=zero, pitch=zero, yaw=np.radians([179.0]))
+    metrics = Metrics(1, LogTarget(log))
+    metrics.sample(0, plant, np.zeros((1, 4), dtype=np.int64))
+    assert metrics.lane(0)["rmse"]["yaw_deg"] == pytest.approx(2.0, abs=1e-9)
