@@ -8,10 +8,12 @@ max tilt and speed, saturation) and no trajectory recorded. Beside them, one chi
 through harness.direct (the scalar models, one flight at a time).
 
 Per case: wall and CPU seconds, aggregate real-time factor (lanes x flight / wall, and / CPU), microseconds
-per lane-tick, and the child's peak memory (ru_maxrss). Children run pinned to one CPU with single-threaded
-BLAS/OpenMP. `--sweep` also times a 1000-flight gain sweep (pid_rate.roll_kp x pid_rate.roll_kd, 40 x 25) of
-the same flight as 2 processes x 500 lanes, the two cores of this machine. The machine's load average is
-recorded at start and end: other jobs share these cores, and the CPU seconds are the steadier figure.
+per lane-tick, and the child's peak memory (ru_maxrss). Each child is one single-threaded process (BLAS and
+OpenMP pinned to one thread), so it uses one core; it is not bound to a given CPU, which on a shared machine
+would only add waiting. `--sweep` also times a 1000-flight gain sweep (pid_rate.roll_kp x pid_rate.roll_kd,
+40 x 25) of the same flight as 2 processes x 500 lanes, the two cores of this machine. The machine's load
+average is recorded at start and end: other jobs share these cores, and the CPU seconds are the steadier
+figure.
 Nothing here is asserted by a test.
 """
 
@@ -84,10 +86,6 @@ def _child(spec: str) -> int:
 
     kind, config, n_text, dur_text, *part = spec.split(":")
     n, duration_ms = int(n_text), int(dur_text)
-    try:
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[int(part[0]) if part else 0]})
-    except (AttributeError, OSError):
-        pass
     from harness.flightlog import load_flight_log
     from harness.validation import DEFAULT_LOG
 
