@@ -1,0 +1,430 @@
+"""The Crazyflie plant over N lanes: crazyflie_plant.model.Plant's arithmetic on float64 arrays.
+
+Every expression below is the scalar model's, term for term and in the same order (Python evaluates left to
+right; numpy's float64 element-wise +, -, *, / and sqrt are the same IEEE operations), so each lane is
+bit-identical to a scalar Plant with that lane's parameters. The scalar branches become masks: the floor
+(resting lanes keep their state, touchdown lanes are levelled), the motor stop at PWM 0, the rotor
+inertia. sin, cos, atan2 and asin are glibc's through harness.batch.vlibm, as math's are. Two scalar
+helpers that are plain arithmetic (rigid_body.quat_mul, model._invert3) take the arrays as they are, so that
+math stays written once.
+
+Structural settings (attitude update, motor lag on or off, battery model, floor, dt_max) are one per batch;
+run_batch groups lanes by them. The battery models are functions of time only, so each voltage is computed
+once per stage for all lanes, by the same scalar expression as crazyflie_plant.battery.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from crazyflie_plant.battery import DOUBLE_EXP, POLY_COEFFS
+from crazyflie_plant.model import _invert3
+from crazyflie_plant.params import PlantParams
+from crazyflie_plant.rigid_body import quat_mul  # plain arithmetic: the scalar code serves arrays as it is
+from crazyflie_plant.rotors import RPM_TO_RAD_S
+
+from harness.batch.lanes import Lanes, column
+from harness.batch.vlibm import vlibm
+
+_LANE_FLOATS = (
+    "mass", "g", "d", "k_t", "k_q", "ixx", "iyy", "izz", "ixy", "ixz", "iyz", "rpm_per_pwm", "rpm_offset",
+    "v_nominal", "tau_motor", "j_rotor", "v_constant", "x0", "y0", "z0", "yaw0", "p0", "q0", "r0",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class PlantKind:
+    """What must be equal across the lanes of one batch plant."""
+
+    attitude: str
+    lag: bool
+    battery: str
+    ground: bool
+    dt_max: float
+
+    @staticmethod
+    def of(p: PlantParams) -> PlantKind:
+        return PlantKind(p.attitude, p.tau_motor > 0.0, p.battery, p.ground, p.dt_max)
+
+
+def _voltage_fn(battery: str):
+    """V(t) of a time-only battery model, as crazyflie_plant.battery computes it (None: per-lane constant)."""
+    if battery == "polynomial":
+        c5, c4, c3, c2, c1, c0 = POLY_COEFFS
+
+        def poly(t: float) -> float:
+            return ((((c5 * t + c4) * t + c3) * t + c2) * t + c1) * t + c0
+
+        return poly
+    if battery == "double-exponential":
+        a1, b1, a2, b2 = DOUBLE_EXP
+
+        def double_exp(t: float) -> float:
+            return a1 * math.exp(-b1 * t) + a2 * math.exp(-b2 * t)
+
+        return double_exp
+    if battery == "constant":
+        return None
+    raise ValueError(f"the batch plant has no battery model {battery!r}")
+
+
+def _wrench(w1, w2, w3, w4, k_t, k_q, arm_kt):
+    """rotors.body_wrench; arm_kt = arm * k_t, the product its `arm * k_t * (...)` forms first."""
+    sq = (w1 * w1, w2 * w2, w3 * w3, w4 * w4)
+    return k_t * _total(sq), arm_kt * _roll_mix(sq), arm_kt * _pitch_mix(sq), k_q * _yaw_reaction(sq)
+
+
+# The four sums of the quad-X rotor layout (rotors.py), left to right as the scalar model adds.
+def _total(t: tuple):
+    return t[0] + t[1] + t[2] + t[3]
+
+
+def _roll_mix(t: tuple):
+    return -t[0] - t[1] + t[2] + t[3]
+
+
+def _pitch_mix(t: tuple):
+    return -t[0] + t[1] + t[2] - t[3]
+
+
+def _advance(y: tuple, h: float, rate: tuple) -> tuple:
+    """An RK4 stage's argument, y + h·k, component by component."""
+    return tuple(a + h * b for a, b in zip(y, rate, strict=True))
+
+
+def _rk4(y: tuple, h6: float, k1: tuple, k2: tuple, k3: tuple, k4: tuple) -> tuple:
+    """The classical combination y + h/6·(k1 + 2·(k2 + k3) + k4), summed in the scalar model's order."""
+    return tuple(a + h6 * (p + 2.0 * (q + r) + s) for a, p, q, r, s in zip(y, k1, k2, k3, k4, strict=True))
+
+
+def _rk4_position(pos: tuple, v: tuple, dt: float, hh6: float, k1: tuple, k2: tuple, k3: tuple) -> tuple:
+    """p + (dt·v + dt·h/6·(a1 + a2 + a3)): the quaternion-rk4 position update (ṗ = v, v̇ = a)."""
+    return tuple(
+        p + (dt * u + hh6 * (a1 + a2 + a3))
+        for p, u, a1, a2, a3 in zip(pos, v, k1[:3], k2[:3], k3[:3], strict=True)
+    )
+
+
+def _seed_position(pos, v, h2: float, dt: float, h6: float, k1: tuple, k2: tuple, k3: tuple) -> tuple:
+    """The seed path's position update: ṗ = v evaluated at the four stages, then combined."""
+    return tuple(
+        p + h6 * (u + 2.0 * ((u + h2 * a1) + (u + h2 * a2)) + (u + dt * a3))
+        for p, u, a1, a2, a3 in zip(pos, v, k1[:3], k2[:3], k3[:3], strict=True)
+    )
+
+
+def _yaw_reaction(d: tuple):
+    """−d1 + d2 − d3 + d4: the drag torques' and rotor reactions' sign, M1 and M3 spin counter-clockwise."""
+    return -d[0] + d[1] - d[2] + d[3]
+
+
+def quat_to_euler(qw, qx, qy, qz):
+    """rigid_body.quat_to_euler per lane; the clamp keeps Python's min/max semantics (NaN -> -1)."""
+    lm = vlibm()
+    r31 = 2.0 * (qx * qz - qw * qy)
+    r32 = 2.0 * (qy * qz + qw * qx)
+    r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    r21 = 2.0 * (qx * qy + qw * qz)
+    r11 = 1.0 - 2.0 * (qy * qy + qz * qz)
+    r31 = np.where(r31 > -1.0, r31, -1.0)  # max(-1.0, r31)
+    r31 = np.where(r31 < 1.0, r31, 1.0)  # min(1.0, .)
+    return lm.atan2(r32, r33), -lm.asin(r31), lm.atan2(r21, r11)
+
+
+def quat_from_yaw(yaw):
+    lm = vlibm()
+    half = 0.5 * yaw
+    zero = np.zeros_like(yaw)
+    return lm.cos(half), zero, zero.copy(), lm.sin(half)
+
+
+def quat_exp_rate(p, q, r, dt):
+    """rigid_body.quat_exp_rate per lane (identity where the rate is 0)."""
+    lm = vlibm()
+    rate = np.sqrt(p * p + q * q + r * r)
+    still = rate == 0.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        half = 0.5 * rate * dt
+        s = lm.sin(half) / rate
+        out = (lm.cos(half), s * p, s * q, s * r)
+    if still.any():
+        out = tuple(np.where(still, v, c) for v, c in zip((1.0, 0.0, 0.0, 0.0), out, strict=True))
+    return out
+
+
+def normalised(qw, qx, qy, qz):
+    n = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    return qw * n, qx * n, qy * n, qz * n
+
+
+class BatchPlant(Lanes):
+    """N plants of one PlantKind. set_pwm(m1..m4 arrays), do_step(t, h); outputs are array attributes."""
+
+    def __init__(self, params: list[PlantParams]) -> None:
+        kind = PlantKind.of(params[0])
+        for i, p in enumerate(params):
+            if PlantKind.of(p) != kind:
+                raise ValueError(f"lane {i}: plant kind {PlantKind.of(p)} differs from lane 0's {kind}")
+        if kind.attitude not in ("quaternion-rk4", "seed-per-ms"):
+            raise ValueError(f"unknown attitude mode {kind.attitude!r}")
+        self.kind = kind
+        self._volt = _voltage_fn(kind.battery)
+        for name in _LANE_FLOATS:
+            setattr(self, name, column([float(getattr(p, name)) for p in params], np.float64))
+        self.stops = np.array([p.motor_stops_at_zero for p in params], dtype=bool)
+        self._jr_lanes = self.j_rotor != 0.0 if kind.lag else np.zeros(len(params), dtype=bool)
+        self._jr_mode = "all" if self._jr_lanes.all() else ("some" if self._jr_lanes.any() else "none")
+        self._any_stops = bool(self.stops.any())
+        self._derive()
+        self.reset()
+
+    def _derive(self) -> None:
+        # the inverse inertia by the scalar model's own cofactor formula (plain arithmetic: it takes arrays)
+        matrix = (
+            (self.ixx, self.ixy, self.ixz), (self.ixy, self.iyy, self.iyz), (self.ixz, self.iyz, self.izz)
+        )  # fmt: skip
+        self.j11, self.j12, self.j13, self.j22, self.j23, self.j33 = _invert3(matrix)
+        self.inv_m = 1.0 / self.mass
+        self.arm = 0.5 * self.d
+        self.arm_kt = self.arm * self.k_t
+        self.weight = self.mass * self.g
+        self.inv_vn = 1.0 / self.v_nominal
+        self.inv_tau = 1.0 / self.tau_motor if self.kind.lag else np.zeros_like(self.mass)
+
+    def keep(self, index: np.ndarray) -> None:
+        super().keep(index)
+        self._jr_mode = "all" if self._jr_lanes.all() else ("some" if self._jr_lanes.any() else "none")
+
+    # ------------------------------------------------------------------ state
+    def voltage(self, t: float):
+        return self.v_constant if self._volt is None else self._volt(t)
+
+    def reset(self) -> None:
+        self.px, self.py, self.pz = self.x0.copy(), self.y0.copy(), self.z0.copy()
+        zero = np.zeros_like(self.mass)
+        self.vx, self.vy, self.vz = zero.copy(), zero.copy(), zero.copy()
+        self.qw, self.qx, self.qy, self.qz = quat_from_yaw(self.yaw0)
+        self.on_ground = np.full(self.mass.shape, self.kind.ground) & (self.z0 <= 0.0)
+        self.wp = np.where(self.on_ground, 0.0, self.p0)
+        self.wq = np.where(self.on_ground, 0.0, self.q0)
+        self.wr = np.where(self.on_ground, 0.0, self.r0)
+        m0 = np.zeros(self.mass.shape, dtype=np.int64)
+        self.set_pwm(m0, m0, m0, m0)
+        s0 = self.voltage(0.0) / self.v_nominal
+        self.o1, self.o2, self.o3, self.o4 = (b * s0 for b in self.base)
+        self.update_outputs(0.0)
+
+    # ------------------------------------------------------------------ inputs
+    def set_pwm(self, m1, m2, m3, m4) -> None:
+        """PWM counts per lane (int or float arrays, 0..65535: the twin produces no others)."""
+        slope, offset, stops = self.rpm_per_pwm, self.rpm_offset, self.stops
+        base = []
+        for m in (m1, m2, m3, m4):
+            b = (slope * m + offset) * RPM_TO_RAD_S
+            if self._any_stops:
+                off = stops & (m <= 0)
+                if off.any():
+                    b = np.where(off, 0.0, b)
+            base.append(b)
+        self.base = tuple(base)
+        # the wrench at the nominal voltage: thrusts first, then their sums (model.Plant.set_pwm's order)
+        thrusts = tuple(self.k_t * b * b for b in base)
+        self.wrench0 = (
+            _total(thrusts),
+            self.arm * _roll_mix(thrusts),
+            self.arm * _pitch_mix(thrusts),
+            self.k_q * _yaw_reaction(tuple(b * b for b in base)),
+        )
+
+    # ------------------------------------------------------------------ stepping
+    def do_step(self, t: float, h: float) -> None:
+        n = max(1, math.ceil(h / self.kind.dt_max - 1e-9))
+        dt = h / n
+        with np.errstate(all="ignore"):  # a diverging lane may overflow; it is stopped by the engine
+            if self.kind.attitude == "seed-per-ms":
+                self._run_seed(t, dt, n)
+            else:
+                self._run_rk4(t, dt, n)
+            self.update_outputs(t + h)
+
+    def _rates(self, f, tx, ty, tz, qw, qx, qy, qz, wp, wq, wr):
+        hx = self.ixx * wp + self.ixy * wq + self.ixz * wr
+        hy = self.ixy * wp + self.iyy * wq + self.iyz * wr
+        hz = self.ixz * wp + self.iyz * wq + self.izz * wr
+        ex = tx - (wq * hz - wr * hy)
+        ey = ty - (wr * hx - wp * hz)
+        ez = tz - (wp * hy - wq * hx)
+        ww, xx, yy, zz = qw * qw, qx * qx, qy * qy, qz * qz  # each square once: the same values
+        fs = f * self.inv_m / (ww + xx + yy + zz)
+        return (
+            fs * 2.0 * (qx * qz + qw * qy),
+            fs * 2.0 * (qy * qz - qw * qx),
+            fs * (ww - xx - yy + zz) - self.g,
+            -0.5 * (qx * wp + qy * wq + qz * wr),
+            0.5 * (qw * wp + qy * wr - qz * wq),
+            0.5 * (qw * wq - qx * wr + qz * wp),
+            0.5 * (qw * wr + qx * wq - qy * wp),
+            self.j11 * ex + self.j12 * ey + self.j13 * ez,
+            self.j12 * ex + self.j22 * ey + self.j23 * ez,
+            self.j13 * ex + self.j23 * ey + self.j33 * ez,
+        )
+
+    def _add_jr(self, tz, jr_term):
+        if self._jr_mode == "none":
+            return tz
+        new = tz + self.j_rotor * jr_term
+        return new if self._jr_mode == "all" else np.where(self._jr_lanes, new, tz)
+
+    def _step_constants(self, dt: float) -> tuple:
+        return (
+            self.inv_vn, self.k_t, self.k_q, self.arm_kt, self.weight, self.kind.lag, self.inv_tau,
+            self.base, 0.5 * dt, dt / 6.0,
+        )  # fmt: skip
+
+    def _run_rk4(self, t: float, dt: float, n: int) -> None:
+        inv_vn, kt, kq, arm, weight, lag, inv_tau, base, h2, h6 = self._step_constants(dt)
+        f0, tx0, ty0, tz0 = self.wrench0
+        for k in range(n):
+            tk = t + k * dt
+            s1 = self.voltage(tk) * inv_vn
+            s2 = self.voltage(tk + h2) * inv_vn
+            s3 = self.voltage(tk + dt) * inv_vn
+            o = (self.o1, self.o2, self.o3, self.o4)
+            if lag:
+                # rotor speeds at the four RK4 stages (their ODE does not depend on the body)
+                mid = tuple(b * s2 for b in base)  # stages b and c share b * s2
+                da = tuple((b * s1 - w) * inv_tau for b, w in zip(base, o, strict=True))
+                e = _advance(o, h2, da)
+                db = tuple((c - w) * inv_tau for c, w in zip(mid, e, strict=True))
+                g = _advance(o, h2, db)
+                dc = tuple((c - w) * inv_tau for c, w in zip(mid, g, strict=True))
+                kk = _advance(o, dt, dc)
+                dd = tuple((b * s3 - w) * inv_tau for b, w in zip(base, kk, strict=True))
+                fa, txa, tya, tza = _wrench(*o, kt, kq, arm)
+                fb, txb, tyb, tzb = _wrench(*e, kt, kq, arm)
+                fc, txc, tyc, tzc = _wrench(*g, kt, kq, arm)
+                fd, txd, tyd, tzd = _wrench(*kk, kt, kq, arm)
+                # the motors' reaction to accelerating the rotors, signed like their drag torques
+                tza, tzb = self._add_jr(tza, _yaw_reaction(da)), self._add_jr(tzb, _yaw_reaction(db))
+                tzc, tzd = self._add_jr(tzc, _yaw_reaction(dc)), self._add_jr(tzd, _yaw_reaction(dd))
+                # resting lanes update their rotors by the same combination, so this is unconditional
+                self.o1, self.o2, self.o3, self.o4 = _rk4(o, h6, da, db, dc, dd)
+            else:
+                sa, sb, sd = s1 * s1, s2 * s2, s3 * s3
+                fa = f0 * sa
+                txa, tya, tza = tx0 * sa, ty0 * sa, tz0 * sa
+                fb, txb, tyb, tzb = f0 * sb, tx0 * sb, ty0 * sb, tz0 * sb
+                fc, txc, tyc, tzc = fb, txb, tyb, tzb
+                fd, txd, tyd, tzd = f0 * sd, tx0 * sd, ty0 * sd, tz0 * sd
+            rest = self.on_ground & (fa <= weight) if self.on_ground.any() else None
+            if rest is not None and rest.all():
+                continue
+            q = (self.qw, self.qx, self.qy, self.qz)
+            w = (self.wp, self.wq, self.wr)
+            v = (self.vx, self.vy, self.vz)
+            k1 = self._rates(fa, txa, tya, tza, *q, *w)
+            k2 = self._rates(fb, txb, tyb, tzb, *_advance(q, h2, k1[3:7]), *_advance(w, h2, k1[7:]))
+            k3 = self._rates(fc, txc, tyc, tzc, *_advance(q, h2, k2[3:7]), *_advance(w, h2, k2[7:]))
+            k4 = self._rates(fd, txd, tyd, tzd, *_advance(q, dt, k3[3:7]), *_advance(w, dt, k3[7:]))
+            hh6 = dt * h6
+            pos = (self.px, self.py, self.pz)
+            new = dict(zip(("px", "py", "pz"), _rk4_position(pos, v, dt, hh6, k1, k2, k3), strict=True))
+            new.update(zip(("vx", "vy", "vz"), _rk4(v, h6, k1[:3], k2[:3], k3[:3], k4[:3]), strict=True))
+            new.update(zip(("wp", "wq", "wr"), _rk4(w, h6, k1[7:], k2[7:], k3[7:], k4[7:]), strict=True))
+            qw, qx, qy, qz = _rk4(q, h6, k1[3:7], k2[3:7], k3[3:7], k4[3:7])
+            inv = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+            new["qw"], new["qx"], new["qy"], new["qz"] = qw * inv, qx * inv, qy * inv, qz * inv
+            self._commit(new, rest)
+
+    def _commit(self, new: dict, rest) -> None:
+        """Store a substep's body state: resting lanes keep theirs, lanes below the floor touch down."""
+        if rest is not None:
+            for name, value in new.items():
+                new[name] = np.where(rest, getattr(self, name), value)
+        if self.kind.ground:
+            down = new["pz"] < 0.0
+            if rest is not None:
+                down &= ~rest
+            if down.any():
+                qw, qx, qy, qz = new["qw"], new["qx"], new["qy"], new["qz"]
+                _, _, yaw = quat_to_euler(qw[down], qx[down], qy[down], qz[down])
+                level = quat_from_yaw(yaw)
+                for name in ("pz", "vx", "vy", "vz", "wp", "wq", "wr"):
+                    new[name][down] = 0.0
+                for name, value in zip(("qw", "qx", "qy", "qz"), level, strict=True):
+                    new[name][down] = value
+            self.on_ground = down if rest is None else (rest | down)
+        for name, value in new.items():
+            setattr(self, name, value)
+
+    def _run_seed(self, t: float, dt: float, n: int) -> None:
+        """SEED_SIMULINK.md §7.6 as crazyflie_plant.model.Plant._run_seed, per lane."""
+        inv_vn, kt, kq, arm, weight, lag, inv_tau, base, h2, h6 = self._step_constants(dt)
+        f0, tx0, ty0, tz0 = self.wrench0
+
+        def stage(sv, age, w, o, q):
+            """(ax, ay, az, ṗ, q̇, ṙ, rotor accelerations) at one RK4 stage."""
+            if lag:
+                f, tx, ty, tz = _wrench(*o, kt, kq, arm)
+                d = tuple((b * sv - r) * inv_tau for b, r in zip(base, o, strict=True))
+            else:
+                s2v = sv * sv
+                f, tx, ty, tz = f0 * s2v, tx0 * s2v, ty0 * s2v, tz0 * s2v
+                d = (0.0, 0.0, 0.0, 0.0)
+            qs = quat_mul(q, quat_exp_rate(*w, age))
+            rates = self._rates(f, tx, ty, tz, *qs, *w)
+            return (*rates[:3], *rates[7:], *d)
+
+        for k in range(n):
+            tk = t + k * dt
+            va = self.voltage(tk) * inv_vn
+            o = (self.o1, self.o2, self.o3, self.o4)
+            rest = None
+            if self.on_ground.any():
+                f = _wrench(*o, kt, kq, arm)[0] if lag else f0 * va * va
+                rest = self.on_ground & (f <= weight)
+                if lag:  # resting lanes: one Euler step of the rotors
+                    rested = tuple(r + dt * (b * va - r) * inv_tau for b, r in zip(base, o, strict=True))
+                if rest.all():
+                    if lag:
+                        self.o1, self.o2, self.o3, self.o4 = rested
+                    continue
+            vb = self.voltage(tk + h2) * inv_vn
+            vd = self.voltage(tk + dt) * inv_vn
+            q = (self.qw, self.qx, self.qy, self.qz)
+            w = (self.wp, self.wq, self.wr)
+            v = (self.vx, self.vy, self.vz)
+            k1 = stage(va, 0.0, w, o, q)
+            k2 = stage(vb, h2, _advance(w, h2, k1[3:6]), _advance(o, h2, k1[6:]), q)
+            k3 = stage(vb, h2, _advance(w, h2, k2[3:6]), _advance(o, h2, k2[6:]), q)
+            k4 = stage(vd, dt, _advance(w, dt, k3[3:6]), _advance(o, dt, k3[6:]), q)
+            # p, v, ω, rotors: the classical RK4 combination; ṗ = v at the four stages, summed as the
+            # scalar model sums them
+            pos = (self.px, self.py, self.pz)
+            new = dict(zip(("px", "py", "pz"), _seed_position(pos, v, h2, dt, h6, k1, k2, k3), strict=True))
+            new.update(zip(("vx", "vy", "vz"), _rk4(v, h6, k1[:3], k2[:3], k3[:3], k4[:3]), strict=True))
+            new.update(zip(("wp", "wq", "wr"), _rk4(w, h6, k1[3:6], k2[3:6], k3[3:6], k4[3:6]), strict=True))
+            if lag:
+                moved = _rk4(o, h6, k1[6:], k2[6:], k3[6:], k4[6:])
+                if rest is not None:
+                    moved = tuple(np.where(rest, r, m) for r, m in zip(rested, moved, strict=True))
+                self.o1, self.o2, self.o3, self.o4 = moved
+            qn = normalised(*quat_mul(q, quat_exp_rate(new["wp"], new["wq"], new["wr"], dt)))
+            new["qw"], new["qx"], new["qy"], new["qz"] = qn
+            self._commit(new, rest)
+
+    # ------------------------------------------------------------------ outputs
+    def update_outputs(self, t: float) -> None:
+        self.x, self.y, self.z = self.px, self.py, self.pz
+        self.roll, self.pitch, self.yaw = quat_to_euler(self.qw, self.qx, self.qy, self.qz)
+        self.p, self.q, self.r = self.wp, self.wq, self.wr
+        v = self.voltage(t)
+        self.vbat = v if isinstance(v, np.ndarray) else np.full(self.mass.shape, v)
+        if self.kind.lag:
+            self.omega1, self.omega2, self.omega3, self.omega4 = self.o1, self.o2, self.o3, self.o4
+        else:
+            s = v / self.v_nominal
+            b1, b2, b3, b4 = self.base
+            self.omega1, self.omega2, self.omega3, self.omega4 = b1 * s, b2 * s, b3 * s, b4 * s
