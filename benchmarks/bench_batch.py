@@ -58,8 +58,9 @@ def _lanes(config: str, n: int, duration_ms: int, grid: bool = False, part: tupl
     from crazyflie_twin.params import PARAMETERS
 
     from harness.batch import LaneConfig
-    from harness.setpoints import load_setpoints
-    from harness.validation import DEFAULT_LOG, INITIAL_POSE
+    from harness.cosim.setpoints import load_setpoints
+    from harness.validation.configurations import INITIAL_POSE
+    from harness.validation.runs import DEFAULT_LOG
 
     release, preset = CONFIGS[config]
     schedule, _ = load_setpoints(DEFAULT_LOG)
@@ -86,13 +87,14 @@ def _child(spec: str) -> int:
 
     kind, config, n_text, dur_text, *part = spec.split(":")
     n, duration_ms = int(n_text), int(dur_text)
-    from harness.flightlog import load_flight_log
-    from harness.validation import DEFAULT_LOG
+    from harness.validation.logs import load_flight_log
+    from harness.validation.runs import DEFAULT_LOG
 
     log = load_flight_log(DEFAULT_LOG)
     c0, t0 = time.process_time(), time.perf_counter()
     if kind == "direct":
-        from harness.validation import CONFIGURATIONS, fly_configuration
+        from harness.validation.configurations import CONFIGURATIONS
+        from harness.validation.runs import fly_configuration
 
         result = fly_configuration(
             CONFIGURATIONS[config], log, path="direct", duration_ms=duration_ms, progress=False

@@ -18,8 +18,10 @@ from pathlib import Path
 # their shared library.
 from pythonfmu import FmuBuilder
 
+from harness.resources import fixture_source
+
 REPO = Path(__file__).resolve().parents[1]
-FIXTURE_CONTROLLER = REPO / "tests" / "fixtures" / "py_fixtures" / "CfFixtureController.py"
+FIXTURE_CONTROLLER = fixture_source("py_fixtures") / "CfFixtureController.py"
 
 
 def rewrite_model_description(fmu: Path, edit) -> None:
@@ -58,7 +60,7 @@ def build_fixture_controller(dest: Path) -> Path:
 
 
 def build_fixture_plant(dest: Path, renamed: bool = False) -> Path:
-    from harness.compliance_fixtures import build_c_plant
+    from harness.compliance.fixtures import build_c_plant
 
     return build_c_plant(dest, renamed=renamed)
 

@@ -1,6 +1,7 @@
-"""run_batch: many flights at once, each lane bit-identical to harness.direct.run_direct of the same flight.
+"""run_batch: many flights at once, each lane bit-identical to harness.cosim.inprocess.run_direct of the
+same flight.
 
-The loop is run_direct's, over arrays (harness/direct.py, harness/master.py): at tick t the held setpoint is
+The loop is run_direct's, over arrays (harness/cosim/loop.py): at tick t the held setpoint is
 applied, the controller reads the plant's outputs at t, a lane whose state is beyond any Crazyflie's stops as
 "diverged" (tilt past 90 deg or speed over 20 m/s, NaN included; master._divergence), the controller ticks, a
 sample is taken every record interval, a lane whose duration is reached stops as "ok", and the PWM drives the
@@ -24,9 +25,10 @@ from crazyflie_plant.params import params_for_preset
 from harness.batch.metrics import LogTarget, Metrics
 from harness.batch.plant import BatchPlant, PlantKind
 from harness.batch.twin import DIAGNOSTICS, BatchStabilizer
-from harness.interface import STATE_SIGNALS
-from harness.master import DEFAULT_RECORD, MAX_SPEED, MAX_TILT_RAD
-from harness.setpoints import NULL_SETPOINT, Setpoint, SetpointSchedule
+from harness.cosim.interface import STATE_SIGNALS
+from harness.cosim.loop import MAX_SPEED, MAX_TILT_RAD
+from harness.cosim.recorder import DEFAULT_RECORD
+from harness.cosim.setpoints import NULL_SETPOINT, Setpoint, SetpointSchedule
 
 # run_direct's default columns with both in-process models: the contract, the rotor speeds, the thrust
 RECORD_COLUMNS = ("t_s", *DEFAULT_RECORD, "omega1", "omega2", "omega3", "omega4", "cmd_thrust")
@@ -246,9 +248,9 @@ def run_batch(
 ) -> list[LaneResult]:
     """Fly every config; one LaneResult per config, in order.
 
-    log: a harness.flightlog.Table to score the RMSE against; record_interval_ms: the sample interval of the
-    recorded lanes and of the RMSE; diagnostics: twin internals (names of the scalar Stabilizer's attributes,
-    harness.batch.twin.DIAGNOSTICS) recorded after RECORD_COLUMNS."""
+    log: a harness.validation.logs.Table to score the RMSE against; record_interval_ms: the sample interval of
+    the recorded lanes and of the RMSE; diagnostics: twin internals (names of the scalar Stabilizer's
+    attributes, harness.batch.twin.DIAGNOSTICS) recorded after RECORD_COLUMNS."""
     if not configs:
         return []
     for i, c in enumerate(configs):

@@ -1,8 +1,8 @@
 """Sweep metrics accumulated while the lanes fly, so that no trajectory has to be kept.
 
-- RMSE against a flight log with harness.validation.rmse_against_log's definition: samples at the times both
-  have (the record interval, 10 ms by default), positions in cm, roll/pitch/yaw in deg with the yaw error
-  wrapped to [-180, 180), PWM in counts. Sums of squares are accumulated in time order, so the value equals
+- RMSE against a flight log with harness.validation.metrics.rmse_against_log's definition: samples at the
+  times both have (the record interval, 10 ms by default), positions in cm, roll/pitch/yaw in deg with the
+  yaw error wrapped to [-180, 180), PWM in counts. Sums of squares are accumulated in time order, so the value equals
   the validation's to rounding (numpy's mean sums pairwise), not bit for bit.
 - max tilt (deg, the angle between body z and world z) and max speed (m/s), over every 1 ms tick;
 - motor saturation time (s): ticks in which some motor command is at 65535 (the cap or the seed's clamp).
@@ -24,7 +24,7 @@ RMSE_CHANNELS = (
 
 
 class LogTarget:
-    """A flight log's channels by millisecond, for the RMSE (log: harness.flightlog.Table)."""
+    """A flight log's channels by millisecond, for the RMSE (log: harness.validation.logs.Table)."""
 
     def __init__(self, log) -> None:
         ms = np.rint(np.asarray(log["t_s"]) * 1000.0).astype(np.int64)

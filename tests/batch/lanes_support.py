@@ -1,4 +1,5 @@
-"""Varied lanes for the batch tests, and the scalar reference run of one lane (harness.direct.run_direct)."""
+"""Varied lanes for the batch tests, and the scalar reference run of one lane
+(harness.cosim.inprocess.run_direct)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import math
 import numpy as np
 
 from harness.batch import RECORD_COLUMNS, LaneConfig
-from harness.setpoints import NULL_SETPOINT, Setpoint, SetpointSchedule
+from harness.cosim.setpoints import NULL_SETPOINT, Setpoint, SetpointSchedule
 
 RELEASES = ("2023.11", "2026.08", "seed-simulink")
 # the twin's float internals, recorded beside the contract: the PWM's int casts would hide an ulp there
@@ -96,12 +97,12 @@ def varied_lanes(release: str, preset: str, n: int, duration_ms: int, seed: int)
 
 
 def scalar_run(config: LaneConfig):
-    """The same lane through the scalar models and harness.direct.run_direct."""
+    """The same lane through the scalar models and harness.cosim.inprocess.run_direct."""
     from crazyflie_plant.model import Plant
     from crazyflie_plant.params import params_for_preset
     from crazyflie_twin.stabilizer import Stabilizer
 
-    from harness.direct import run_direct
+    from harness.cosim.inprocess import run_direct
 
     plant = Plant(params_for_preset(config.preset, **config.plant))
     ctrl = Stabilizer(release=config.release, params=config.controller)

@@ -1,4 +1,5 @@
-"""Each batch lane equals a scalar run of the same lane (harness.direct.run_direct), bit for bit (issue 14).
+"""Each batch lane equals a scalar run of the same lane (harness.cosim.inprocess.run_direct), bit for bit
+(issue 14).
 
 Lanes differ in mass, inertia, start state, rotor lag and inertia (best), firmware gains and setpoints; some
 start on the floor with the motors off, one flips (its rate loop has the wrong sign) and must stop at the tick

@@ -1,7 +1,7 @@
 """run_batch's API and its on-the-fly metrics, checked against the scalar path's own samples.
 
 Expected values are computed from a scalar run_direct flight sampled every 1 ms (tilt from roll and pitch,
-speed from the velocity, saturation from the PWM) and from harness.validation.rmse_against_log, the
+speed from the velocity, saturation from the PWM) and from harness.validation.metrics.rmse_against_log, the
 validation's definition, not from the batch code.
 """
 
@@ -13,10 +13,12 @@ import numpy as np
 import pytest
 
 from harness.batch import LaneConfig, run_batch, schedule_of
-from harness.direct import make_models, run_direct
-from harness.flightlog import load_flight_log
-from harness.setpoints import load_setpoints, schedule_from_table
-from harness.validation import DEFAULT_LOG, INITIAL_POSE, rmse_against_log
+from harness.cosim.inprocess import make_models, run_direct
+from harness.cosim.setpoints import load_setpoints, schedule_from_table
+from harness.validation.configurations import INITIAL_POSE
+from harness.validation.logs import load_flight_log
+from harness.validation.metrics import rmse_against_log
+from harness.validation.runs import DEFAULT_LOG
 
 DURATION_MS = 2500
 
@@ -38,7 +40,7 @@ def test_rmse_equals_the_validations(log) -> None:
     scalar = run_direct(plant, ctrl, schedule_from_table(log, "log"), DURATION_MS, progress=False)
     want = rmse_against_log(scalar, log)
     assert got.metrics["rmse_samples"] == DURATION_MS // 10 + 1
-    for key, value in want.items():
+    for key, value in want.as_dict().items():
         assert got.metrics["rmse"][key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
 
 
