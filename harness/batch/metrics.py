@@ -2,8 +2,8 @@
 
 - RMSE against a flight log with harness.validation.metrics.rmse_against_log's definition: samples at the
   times both have (the record interval, 10 ms by default), positions in cm, roll/pitch/yaw in deg with the
-  yaw error wrapped to [-180, 180), PWM in counts. Sums of squares are accumulated in time order, so the value equals
-  the validation's to rounding (numpy's mean sums pairwise), not bit for bit.
+  yaw error wrapped to [-180, 180), PWM in counts. Sums of squares are accumulated in time order, so the
+  value equals the validation's to rounding (numpy's mean sums pairwise), not bit for bit.
 - max tilt (deg, the angle between body z and world z) and max speed (m/s), over every 1 ms tick;
 - motor saturation time (s): ticks in which some motor command is at 65535 (the cap or the seed's clamp).
 """
