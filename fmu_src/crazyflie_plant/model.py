@@ -77,6 +77,14 @@ class Plant:
             p.j_rotor if self._lag else 0.0,
         )
         self._uses_load = self._battery.uses_load
+        self._volt = self._battery.voltage
+        if p.battery_hold_before_zero:
+            law = self._battery.voltage
+
+            def held(t: float, load_power: float = 0.0) -> float:
+                return law(t if t > 0.0 else 0.0, load_power)
+
+            self._volt = held
         self.reset()
 
     def _make_rates(self):
@@ -113,16 +121,18 @@ class Plant:
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
-        """Back to the initial pose of the parameters: level, at rest apart from p0, q0, r0."""
+        """Back to the initial state of the parameters: level, moving at (vx0, vy0, vz0) with rates p0, q0, r0
+        (at rest on the floor)."""
         p = self.params
         self._battery.set_state(None)
         self._px, self._py, self._pz = p.x0, p.y0, p.z0
-        self._vx = self._vy = self._vz = 0.0
         self._qw, self._qx, self._qy, self._qz = quat_from_yaw(p.yaw0)
         self._on_ground = p.ground and p.z0 <= 0.0
         if self._on_ground:
+            self._vx = self._vy = self._vz = 0.0
             self._wp = self._wq = self._wr = 0.0
         else:
+            self._vx, self._vy, self._vz = p.vx0, p.vy0, p.vz0
             self._wp, self._wq, self._wr = p.p0, p.q0, p.r0
         self.set_pwm(0, 0, 0, 0)
         s0 = self._battery.voltage(0.0, 0.0) / p.v_nominal
@@ -189,7 +199,7 @@ class Plant:
 
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
         rates = self._rates
-        volt = self._battery.voltage
+        volt = self._volt
         inv_vn, kt, kq, akt, weight, inv_tau, jr = self._step_constants
         lag = self._lag
         f0, tx0, ty0, tz0 = self._wrench0
@@ -297,7 +307,7 @@ class Plant:
         The seed runs at 1 ms, the default dt_max.
         """
         rates = self._rates
-        volt = self._battery.voltage
+        volt = self._volt
         inv_vn, kt, kq, akt, weight, inv_tau, _ = self._step_constants
         lag = self._lag
         f0, tx0, ty0, tz0 = self._wrench0
@@ -400,7 +410,7 @@ class Plant:
         self.qw, self.qx, self.qy, self.qz = self._qw, self._qx, self._qy, self._qz
         self.roll, self.pitch, self.yaw = quat_to_euler(self._qw, self._qx, self._qy, self._qz)
         self.p, self.q, self.r = self._wp, self._wq, self._wr
-        v = self._battery.voltage(t, self._shaft_power())
+        v = self._volt(t, self._shaft_power())
         self.vbat = v
         if self._lag:
             self.omega1, self.omega2, self.omega3, self.omega4 = self._o1, self._o2, self._o3, self._o4

@@ -101,6 +101,14 @@ class PlantParams:
     dt_max: float = _field(
         1e-3, "s", "", "largest internal RK4 substep; a step of h uses ceil(h/dt_max) equal substeps"
     )
+    # Start protocols of validation (harness/validation/start.py): the log's first velocity, and a pre-roll
+    # flown before t = 0 during which the battery law is held at its t = 0 value (its clock starts at 0).
+    vx0: float = _field(0.0, "m/s", "", "initial velocity x, world NWU (ignored on the floor)")
+    vy0: float = _field(0.0, "m/s", "", "initial velocity y, world NWU (ignored on the floor)")
+    vz0: float = _field(0.0, "m/s", "", "initial velocity z, world NWU (ignored on the floor)")
+    battery_hold_before_zero: bool = _field(
+        False, None, "", "true: at t < 0 (a pre-roll) the battery gives its t = 0 voltage"
+    )
 
     def inertia(self) -> tuple[tuple[float, float, float], ...]:
         """The symmetric 3x3 inertia matrix, kg.m2."""

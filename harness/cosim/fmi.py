@@ -148,7 +148,7 @@ class _Slave:
                 f"{self.role} FMU {self.info.path.name}: {what} returned {name}{at}{self.last_messages()}"
             )
 
-    def setup(self, params: dict[str, Any], stop_time: float) -> None:
+    def setup(self, params: dict[str, Any], stop_time: float, start_time: float = 0.0) -> None:
         try:
             self.fmu.instantiate(callbacks=self.callbacks)
         except Exception as exc:
@@ -158,7 +158,7 @@ class _Slave:
         self.instantiated = True
         self.c = ctypes.c_void_p(self.fmu.component)
         try:
-            self.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)
+            self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
             # Strings first: a preset or release selects defaults that the single parameters then override.
             for name, value in sorted(
                 params.items(), key=lambda kv: self.info.variables[kv[0]].type != "String"
@@ -327,8 +327,10 @@ class Master:
         progress: bool | None = None,
         label: str = "",
         on_progress: Callable[[int], None] | None = None,
+        start_ms: int = 0,
     ) -> FlightResult:
-        """Fly the schedule for duration_ms; an FMU failure or divergence ends the run; result says why."""
+        """Fly the schedule for duration_ms (from start_ms <= 0: a pre-roll, unrecorded); an FMU failure or
+        divergence ends the run; the result says why."""
         if duration_ms < 0 or record_interval_ms < 1:
             raise ValueError("duration must be >= 0 ms and the record interval >= 1 ms")
         record = list(record) if record is not None else [*DEFAULT_RECORD, *self.available_optional()]
@@ -357,13 +359,13 @@ class Master:
             ctrl = _Slave(self.ctrl_info, "controller")
             slaves.append(ctrl)
             stop_time = (duration_ms + max(self.ctrl_step_ms, self.plant_step_ms)) / 1000.0
-            plant.setup(self.plant_params, stop_time)
-            ctrl.setup(self.ctrl_params, stop_time)
+            plant.setup(self.plant_params, stop_time, start_ms / 1000.0)
+            ctrl.setup(self.ctrl_params, stop_time, start_ms / 1000.0)
             backend = FmiBackend(self, plant, ctrl, resolved)
             status, message, t_ms = fly(
                 backend, setpoints, duration_ms, recorder, record_interval_ms=record_interval_ms,
                 controller_step_ms=self.ctrl_step_ms, plant_step_ms=self.plant_step_ms, progress=progress,
-                label=label, on_progress=on_progress,
+                label=label, on_progress=on_progress, start_ms=start_ms,
             )  # fmt: skip
         except FmuStopError as exc:
             status, message = "fmu-error", str(exc)

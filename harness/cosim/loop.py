@@ -15,6 +15,8 @@ the stabilizer period, with time an integer count of milliseconds. At each tick 
 
 Each model steps only at multiples of its own communication step (default 1 ms). The run ends with a sample
 at t = T: the controller steps once more at T (so its PWM at T is known) and the plant is not stepped past T.
+A run may start before t = 0 (start_ms < 0, a pre-roll such as the trimmed start protocol of validation):
+the ticks from start_ms on are the same, and samples are recorded from t = 0 only.
 """
 
 from __future__ import annotations
@@ -72,8 +74,11 @@ def fly(
     progress: bool | None = None,
     label: str = "",
     on_progress: Callable[[int], None] | None = None,
+    start_ms: int = 0,
 ) -> tuple[str, str, int]:
-    """Run the tick schedule to duration_ms; return (status, message, last tick in ms)."""
+    """Run the tick schedule from start_ms (<= 0) to duration_ms; return (status, message, last tick)."""
+    if start_ms > 0:
+        raise ValueError(f"a run starts at t <= 0, not at {start_ms} ms")
     held_at = setpoints.at
     apply, read, sample = backend.apply_setpoint, backend.read_plant, backend.sample
     step_c, step_p, append = backend.step_controller, backend.step_plant, recorder.append
@@ -81,15 +86,15 @@ def fly(
     tilt_max, speed2_max = MAX_TILT_RAD, MAX_SPEED * MAX_SPEED
     meter = Progress(duration_ms, label, progress)
     held: Setpoint | None = None
-    t_ms = 0
+    t_ms = start_ms
     try:
-        for t_ms in range(duration_ms + 1):
+        for t_ms in range(start_ms, duration_ms + 1):
             sp = held_at(t_ms)
             if sp is not held:
                 apply(sp, t_ms)
                 held = sp
             ctrl_tick = t_ms % c_step == 0
-            record_tick = t_ms % interval == 0
+            record_tick = t_ms % interval == 0 and t_ms >= 0
             if ctrl_tick or record_tick:
                 roll, pitch, vx, vy, vz = read(t_ms)
                 # NaN fails every comparison, so a NaN state is caught here as well
@@ -110,7 +115,7 @@ def fly(
                 break
             if t_ms % p_step == 0:
                 step_p(t_ms)
-            if t_ms % 1000 == 0:
+            if t_ms % 1000 == 0 and t_ms >= 0:
                 meter.update(t_ms)
                 if on_progress is not None:
                     on_progress(t_ms)
