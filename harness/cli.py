@@ -65,23 +65,31 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from harness.validation.runs import run_validation
+    from harness.validation.runs import DEFAULT_LOG, run_validations
     from harness.validation.tables import render
 
-    metrics = run_validation(
-        args.config,
-        log_path=args.log,
+    flights = run_validations(
+        args.log or [str(DEFAULT_LOG)],
         out_dir=args.out,
+        names=args.config,
         path=args.path,
         jobs=args.jobs,
         progress=False if args.quiet else None,
-        duration_ms=round(args.duration * 1000),
+        duration_ms=None if args.duration is None else round(args.duration * 1000),
         pwm_source=args.pwm_source,
         fmu_dir=args.fmu_dir,
+        start=args.start,
     )
-    print(render(metrics))
-    print(f"\nwall time {metrics.wall_s_total:.1f} s; results in {args.out}/ (report.md, metrics.json)")
-    return 1 if metrics.failed else 0
+    for metrics in flights:
+        if len(flights) > 1:
+            print(f"\n{metrics.flight.get('name', metrics.log)} ({metrics.start.get('protocol')} start)")
+        print(render(metrics))
+    wall = sum(m.wall_s_total for m in flights)
+    print(f"\nwall time {wall:.1f} s; results in {args.out}/ (report.md, report.html, metrics.json)")
+    if any(m.interrupted for m in flights):
+        print("cfsim: interrupted; metrics.json and the report cover the configurations that finished")
+        return 130
+    return 1 if any(m.failed for m in flights) else 0
 
 
 def _run_check(argv: list[str]) -> int:
@@ -111,7 +119,8 @@ def _run_bench(argv: list[str]) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     from harness.validation.configurations import CONFIGURATIONS
-    from harness.validation.runs import DEFAULT_LOG, DEFAULT_OUT, DURATION_MS
+    from harness.validation.runs import DEFAULT_OUT
+    from harness.validation.start import PROTOCOLS
 
     parser = argparse.ArgumentParser(
         prog="cfsim", description="Crazyflie 2.1 FMI twin: build, fly, validate."
@@ -146,12 +155,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("validate", help="replay the paper's 230 s flight and compare with Table 3")
+    p = sub.add_parser(
+        "validate",
+        help="replay flight logs (default: the paper's 230 s flight) and score the twin against them",
+    )
     p.add_argument(
         "--config", action="append", choices=list(CONFIGURATIONS), help="one configuration (repeatable)"
     )
     p.add_argument(
-        "--log", default=str(DEFAULT_LOG), help="flight log (default: the shipped flight230_validation.csv)"
+        "--log",
+        nargs="+",
+        metavar="FILE",
+        help="flight log(s): a project CSV, cfclient block files or their directory, a cflib CSV; several "
+        "flights give one report across them (default: the shipped flight230_validation.csv)",
+    )
+    p.add_argument(
+        "--start",
+        choices=PROTOCOLS,
+        help="start protocol: paper (0, 0, 0.5 m at rest, cold controller), log (the log's first pose and "
+        "velocity), trimmed (hover at the first pose after a 10 s pre-roll); default paper for the "
+        "paper's flight, log for any other",
     )
     p.add_argument("--out", default=str(DEFAULT_OUT), help=f"output directory (default {DEFAULT_OUT})")
     p.add_argument(
@@ -160,7 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--path", choices=("fmu", "direct"), default="fmu", help="through the FMUs or in-process")
     p.add_argument("--jobs", type=int, help="parallel processes (default: one per core)")
-    p.add_argument("--duration", type=float, default=DURATION_MS / 1000, help=argparse.SUPPRESS)
+    p.add_argument(
+        "--duration", type=float, help="simulated seconds (default: the log's own; the paper's flight: 230)"
+    )
     p.add_argument(
         "--pwm-source",
         choices=("m", "pwm"),

@@ -7,7 +7,8 @@
 - best: 2023.11 + best (the plant's identified motor lag and its best battery model; every value that differs
   from the paper's is sourced in crazyflie_plant/params.py, none is tuned on this flight).
 
-The protocol's initial pose is here too: the plant starts at (0, 0, 0.5) m, level and at rest.
+The paper's initial pose is here too: the plant starts at (0, 0, 0.5) m, level and at rest (the `paper` start
+protocol; the others are in harness.validation.start and replace it).
 """
 
 from __future__ import annotations
@@ -26,8 +27,10 @@ class Configuration:
     description: str
     plant_overrides: dict[str, Any] = field(default_factory=dict)
 
-    def plant_params(self) -> dict[str, Any]:
-        return {"preset": self.preset, **INITIAL_POSE, **self.plant_overrides}
+    def plant_params(self, start: dict[str, Any] | None = None) -> dict[str, Any]:
+        """The plant's parameters: preset, the start protocol's initial state (default: the paper's pose)
+        and this configuration's overrides."""
+        return {"preset": self.preset, **(INITIAL_POSE if start is None else start), **self.plant_overrides}
 
 
 CONFIGURATIONS: dict[str, Configuration] = {
@@ -73,15 +76,16 @@ CONFIGURATIONS: dict[str, Configuration] = {
 DEFAULT_CONFIGURATIONS = ("paper", "firmware-2023.11", "firmware-2026.08", "best")
 
 
-def plant_differences(config: Configuration) -> dict[str, Any]:
+def plant_differences(config: Configuration, start: dict[str, Any] | None = None) -> dict[str, Any]:
     """A configuration's plant parameters that differ from the FMU's defaults (preset 'best', at origin)."""
-    out: dict[str, Any] = {"preset": config.preset}
+    params = config.plant_params(start)
+    out: dict[str, Any] = {"preset": params.pop("preset")}
     try:
         from crazyflie_plant.params import FIELD_NAMES, params_for_preset
     except ImportError:
-        return {**out, **INITIAL_POSE, **config.plant_overrides}
+        return {**out, **params}
     default = params_for_preset("best")
-    chosen = params_for_preset(config.preset, **INITIAL_POSE, **config.plant_overrides)
+    chosen = params_for_preset(config.preset, **params)
     for name in FIELD_NAMES:
         if getattr(chosen, name) != getattr(default, name):
             out[name] = getattr(chosen, name)

@@ -3,14 +3,16 @@
 Scoring (the paper's protocol, harness/data/README.md): RMSE per channel over the samples both the flight and
 the log have at the same millisecond, positions in cm and angles in deg, with the log's pitch taken
 right-handed (pitch_deg). Yaw errors are wrapped to +-180 deg before squaring. PWM RMSE compares the
-controller's m1..m4 at t (the PWM in force over [t, t+1 ms)) with the logged motor.m1..m4.
+controller's m1..m4 at t (the PWM in force over [t, t+1 ms)) with the logged motor.m1..m4; a log without
+PWM scores NaN there (null in metrics.json). Besides the whole flight, each configuration is scored from
+10 s on (after the start transient of a cold start) and per segment of the setpoint schedule.
 
 metrics.json is `ValidationMetrics.to_json()`: plain JSON of the same fields.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -52,6 +54,20 @@ TABLE3_SCRIPT = Rmse(
 )
 
 
+LATE_FROM_S = 10.0  # "from 10 s on": after the start transient
+
+
+def _finite(value: Any) -> Any:
+    """JSON has no NaN: a missing value is null."""
+    if isinstance(value, float) and value != value:
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    return value
+
+
 @dataclass
 class ConfigurationMetrics:
     """How one configuration flew: its RMSE (None when the flight did not finish) and what it was."""
@@ -63,10 +79,20 @@ class ConfigurationMetrics:
     status: str
     description: str
     message: str = ""
+    rmse_late: Rmse | None = None  # from LATE_FROM_S on
+    segments: list[dict[str, Any]] = field(default_factory=list)  # label, t0_s, t1_s, rmse
+    steps: list[dict[str, Any]] = field(default_factory=list)  # flightmetrics.StepResponse fields
+    hover_pwm: list[float] = field(default_factory=list)  # mean m1..m4 in the hovers
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {
-            "rmse": None if self.rmse is None else self.rmse.as_dict(),
+            "rmse": None if self.rmse is None else _finite(self.rmse.as_dict()),
+            f"rmse_from_{LATE_FROM_S:g}s": None
+            if self.rmse_late is None
+            else _finite(self.rmse_late.as_dict()),
+            "segments": _finite(self.segments),
+            "steps": _finite(self.steps),
+            "hover_pwm_mean": _finite(self.hover_pwm),
             "controller": {"release": self.release},
             "plant": self.plant,
             "wall_s": self.wall_s,
@@ -89,32 +115,51 @@ class ValidationMetrics:
     path: str
     pwm_source: str
     wall_s_total: float
+    start: dict[str, Any] = field(default_factory=dict)  # harness.validation.start.Start.to_json()
+    flight: dict[str, Any] = field(default_factory=dict)  # name, source, duration_s, signals, format
+    paper_flight: bool = True  # the paper's 230 s flight: Table 3 applies
+    log_steps: list[dict[str, Any]] = field(default_factory=list)
+    log_hover_pwm: list[float] = field(default_factory=list)
+    start_description: str = ""
+    interrupted: bool = False  # Ctrl-C: the configurations that finished are scored, the others are not
+    subdir: str = ""  # where this flight's report is, in a run over several flights
 
     @property
     def failed(self) -> list[str]:
         return [name for name, entry in self.configurations.items() if entry.rmse is None]
 
     def to_json(self) -> dict[str, Any]:
-        return {
-            "configurations": {n: e.to_json() for n, e in self.configurations.items()},
-            "table3": TABLE3.pose(),
-            "table3_script": TABLE3_SCRIPT.pose(),
-            "protocol": {
-                "log": self.log,
-                "samples": self.samples,
-                "initial_pose_m": self.initial_pose_m,
-                "path": self.path,
-                "pwm_source": self.pwm_source,
-            },
-            "wall_s_total": self.wall_s_total,
+        out: dict[str, Any] = {"configurations": {n: e.to_json() for n, e in self.configurations.items()}}
+        if self.paper_flight:
+            out["table3"] = TABLE3.pose()
+            out["table3_script"] = TABLE3_SCRIPT.pose()
+        out["flight"] = _finite(self.flight)
+        out["log_steps"] = _finite(self.log_steps)
+        out["log_hover_pwm_mean"] = _finite(self.log_hover_pwm)
+        out["protocol"] = {
+            "log": self.log,
+            "samples": self.samples,
+            "start": self.start,
+            "start_description": self.start_description,
+            "initial_pose_m": self.initial_pose_m,
+            "path": self.path,
+            "pwm_source": self.pwm_source,
         }
+        out["wall_s_total"] = self.wall_s_total
+        out["status"] = "interrupted" if self.interrupted else "complete"
+        return out
 
 
-def rmse_against_log(result: FlightResult, log: Table) -> Rmse:
-    """RMSE per channel over the samples both have at the same millisecond (the paper's protocol)."""
+def rmse_against_log(
+    result: FlightResult, log: Table, t_from_s: float = -np.inf, t_to_s: float = np.inf
+) -> Rmse:
+    """RMSE per channel over the samples both have at the same millisecond (the paper's protocol), in
+    t_from_s <= t <= t_to_s; a channel the log lacks (PWM) is NaN."""
     sim_ms = np.rint(result["t_s"] * 1000.0).astype(np.int64)
     log_ms = np.rint(log["t_s"] * 1000.0).astype(np.int64)
     common, i_sim, i_log = np.intersect1d(sim_ms, log_ms, assume_unique=True, return_indices=True)
+    keep = (common >= t_from_s * 1000.0 - 0.5) & (common <= t_to_s * 1000.0 + 0.5)
+    common, i_sim, i_log = common[keep], i_sim[keep], i_log[keep]
     if common.size == 0:
         raise ValueError("the simulation and the log share no sample times")
 
@@ -128,7 +173,8 @@ def rmse_against_log(result: FlightResult, log: Table) -> Rmse:
         out[f"{axis}_deg"] = rms(np.degrees(result[axis][i_sim]) - log[f"{axis}_deg"][i_log])
     out["yaw_deg"] = rms(wrap_deg(np.degrees(result["yaw"][i_sim]) - log["yaw_deg"][i_log]))
     for k in range(1, 5):
-        out[f"m{k}_pwm"] = rms(result[f"m{k}"][i_sim] - log[f"m{k}_pwm"][i_log])
+        if f"m{k}_pwm" in log:
+            out[f"m{k}_pwm"] = rms(result[f"m{k}"][i_sim] - log[f"m{k}_pwm"][i_log])
     return Rmse(**out)
 
 

@@ -1,8 +1,11 @@
-"""Figures and report.md of the validation run, mirroring the paper's: isolated step responses of x, y, z and
-yaw, roll and pitch during the y and x steps, motor 1 PWM over the whole flight, and a 3-D view of the path.
+"""Figures, report.md and report.html of a validation run: the paper's figures (isolated step responses of
+x, y, z and yaw, roll and pitch during the y and x steps, motor PWM, the 3-D path) for any flight, plus what
+tells overlapping curves apart: residuals (simulation − log) per channel and configuration, a step-metrics
+table for the log and each configuration, RMSE per segment and the hover PWM offset in words.
 
-Windows (s) follow the flight's schedule (harness/data/README.md): the x step at 10 s, y at 30 s, z at 50 s,
-yaw at 150 s, each shown from 3 s before the step to 10 s after its return to hover.
+Windows come from the flight's own setpoints (harness.validation.segments.windows): each channel's first
+step, from 3 s before it to 10 s after its next change. The HTML page holds the same blocks as report.md
+with its images inlined (harness.validation.html).
 """
 
 from __future__ import annotations
@@ -13,10 +16,11 @@ import numpy as np
 
 from harness.cosim.csvtable import Table
 from harness.cosim.recorder import FlightResult, read_result
-from harness.validation.metrics import ValidationMetrics
-from harness.validation.tables import render
+from harness.validation import segments
+from harness.validation.html import write_both
+from harness.validation.metrics import LATE_FROM_S, RMSE_KEYS, ValidationMetrics
+from harness.validation.tables import COLUMNS, TITLES, table_rows
 
-STEP_WINDOWS = {"x": (7.0, 30.0), "y": (27.0, 50.0), "z": (47.0, 70.0), "yaw": (147.0, 170.0)}
 _COLOURS = {
     "paper": "tab:red",
     "firmware-2023.11": "tab:blue",
@@ -64,7 +68,41 @@ def _window_plot(
     plt.close(fig)
 
 
-def make_figures(results: dict[str, FlightResult], log: Table, out_dir: Path) -> list[tuple[str, str]]:
+_SIGN_NOTE = {
+    "roll": "roll right-handed, + right side down",
+    "pitch": "pitch right-handed, + nose down",
+}
+
+
+def _finish(plt, fig, ax, path: Path, title: str, ylabel: str) -> None:
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _residual_plot(plt, log: Table, results: dict[str, FlightResult], name: str, path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(9, 3.2))
+    log_ms = np.rint(log["t_s"] * 1000.0).astype(np.int64)
+    for cfg, res in results.items():
+        sim_ms = np.rint(res["t_s"] * 1000.0).astype(np.int64)
+        _, i_sim, i_log = np.intersect1d(sim_ms, log_ms, assume_unique=True, return_indices=True)
+        err = _sim_signal(res, name)[i_sim] - _log_signal(log, name)[i_log]
+        if name == "yaw":
+            err = (err + 180.0) % 360.0 - 180.0
+        scale = 100.0 if _UNITS[name] == "m" else 1.0
+        ax.plot(log["t_s"][i_log], scale * err, lw=0.6, color=_COLOURS.get(cfg), label=f"{cfg}")
+    unit = "cm" if _UNITS[name] == "m" else "deg"
+    _finish(plt, fig, ax, path, f"{name} residual, simulation − log, whole flight", f"{name} error ({unit})")
+
+
+def make_figures(
+    results: dict[str, FlightResult], log: Table, out_dir: Path, flight_name: str = "the flight"
+) -> list[tuple[str, str]]:
     """Write the figures; return (file name, caption) pairs in report order."""
     import matplotlib
 
@@ -73,33 +111,33 @@ def make_figures(results: dict[str, FlightResult], log: Table, out_dir: Path) ->
 
     out_dir = Path(out_dir)
     figures = []
-    for name, window in STEP_WINDOWS.items():
+    windows = segments.windows(log)
+    for name, window in windows.items():
         fname = f"step_{name}.png"
         title = f"{name} step response ({window[0]:g}-{window[1]:g} s)"
         _window_plot(plt, log, results, name, window, title, out_dir / fname)
         figures.append((fname, title))
     for name, step in (("roll", "y"), ("pitch", "x")):
-        window = STEP_WINDOWS[step]
+        if step not in windows:
+            continue
+        window = windows[step]
         fname = f"{name}_during_{step}_step.png"
-        title = (
-            f"{name} during the {step} step ({window[0]:g}-{window[1]:g} s; pitch right-handed, + nose down)"
-        )
+        title = f"{name} during the {step} step ({window[0]:g}-{window[1]:g} s; {_SIGN_NOTE[name]})"
         _window_plot(plt, log, results, name, window, title, out_dir / fname)
         figures.append((fname, title))
+    for name in ("x", "y", "z", "roll", "pitch", "yaw"):
+        fname = f"residual_{name}.png"
+        _residual_plot(plt, log, results, name, out_dir / fname)
+        figures.append((fname, f"{name} residual (simulation − log) per configuration"))
 
     fig, ax = plt.subplots(figsize=(9, 3.6))
-    ax.plot(log["t_s"], log["m1_pwm"], color="k", lw=0.6, label="flight log")
+    if "m1_pwm" in log:
+        ax.plot(log["t_s"], log["m1_pwm"], color="k", lw=0.6, label="flight log")
     for cfg, res in results.items():
         ax.plot(res["t_s"], res["m1"], lw=0.6, color=_COLOURS.get(cfg), alpha=0.8, label=f"sim: {cfg}")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("motor 1 PWM (counts)")
-    ax.set_title("motor 1 PWM over the whole flight")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out_dir / "m1_pwm.png", dpi=110)
-    plt.close(fig)
-    figures.append(("m1_pwm.png", "motor 1 PWM over the whole flight"))
+    caption = "motor 1 PWM over the whole flight" + ("" if "m1_pwm" in log else " (the log has no PWM)")
+    _finish(plt, fig, ax, out_dir / "m1_pwm.png", caption, "motor 1 PWM (counts)")
+    figures.append(("m1_pwm.png", caption))
 
     fig = plt.figure(figsize=(6.5, 5.5))
     ax = fig.add_subplot(projection="3d")
@@ -109,48 +147,187 @@ def make_figures(results: dict[str, FlightResult], log: Table, out_dir: Path) ->
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
-    ax.set_title("path of the 230 s flight")
+    ax.set_title(f"path of {flight_name}")
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out_dir / "path_3d.png", dpi=110)
     plt.close(fig)
-    figures.append(("path_3d.png", "3-D overview of the path"))
+    figures.append(("path_3d.png", f"3-D overview of the path of {flight_name}"))
     return figures
 
 
-def write_report(metrics: ValidationMetrics, csvs: dict[str, Path], log: Table, out_dir: Path) -> Path:
-    """Figures plus report.md in out_dir."""
-    out_dir = Path(out_dir)
-    results = {n: read_result(p) for n, p in csvs.items() if Path(p).exists()}
-    figures = make_figures(results, log, out_dir)
-    lines = [
-        "# Validation: the paper's 230 s flight",
-        "",
-        f"Flight log: `{metrics.log}` (lukejrichardson/CrazyflieSimulation, see harness/data/README.md). "
-        "Logged setpoints at 100 Hz, zero-order held; start at (0, 0, 0.5) m, level and at rest, controller "
-        "as it boots; "
-        f"samples {metrics.samples}; RMSE against the logged pose (pitch right-handed, yaw error wrapped to "
-        "±180°) and the logged motor PWM. Path: "
-        f"{'both FMUs through the fmpy master' if metrics.path == 'fmu' else 'in-process models (no FMI)'}.",
-        "",
-        "## RMSE (cm, deg, PWM counts)",
-        "",
-        render(metrics, markdown=True),
-        "",
-        f"Wall time of the whole run: {metrics.wall_s_total:.1f} s.",
-        "",
-        "## Configurations",
-        "",
+def _rmse_table(metrics: ValidationMetrics, late: bool) -> tuple:
+    rows, notes = table_rows(metrics, late)
+    rows = [r if not r[1].endswith("(see below)") else [r[0], r[1], *[""] * (len(TITLES) - 2)] for r in rows]
+    return ("table", TITLES, rows), notes
+
+
+def _step_cell(step: dict | None) -> str:
+    if step is None:
+        return ""
+    parts = []
+    for key, unit in (("rise_s", "s"), ("overshoot_pct", "%"), ("peak_s", "s"), ("settling_s", "s")):
+        v = step[key]
+        parts.append("–" if v is None or v != v else f"{v:.2f} {unit}")
+    return " / ".join(parts)
+
+
+def _step_blocks(metrics: ValidationMetrics) -> list[tuple]:
+    names = [n for n, e in metrics.configurations.items() if e.rmse is not None]
+    header = ["step", "log", *names]
+    rows = []
+    for k, step in enumerate(metrics.log_steps):
+        unit = "deg" if step["channel"] == "yaw" else "m"
+        label = f"{step['channel']} {step['start']:.2f} → {step['target']:.2f} {unit} at {step['t0_s']:g} s"
+        cells = [_step_cell(step)]
+        for n in names:
+            sim_steps = metrics.configurations[n].steps
+            cells.append(_step_cell(sim_steps[k] if k < len(sim_steps) else None))
+        rows.append([label, *cells])
+    text = (
+        "Each cell: rise time 10–90 %, overshoot, time to peak, 2 % settling time, measured from the "
+        "setpoint "
+        "change to the next change (– : not reached within it)."
+    )
+    return [("h2", "Step metrics, log and configurations"), ("p", text), ("table", header, rows)]
+
+
+def _segment_blocks(metrics: ValidationMetrics) -> list[tuple]:
+    blocks: list[tuple] = [("h2", "RMSE per segment (cm, deg)")]
+    blocks.append(("p", "Segments run from one setpoint change to the next; the first is the opening hover."))
+    keys = RMSE_KEYS[:6]
+    header = ["segment", *[c.title for c in COLUMNS if c.key in keys]]
+    for name, entry in metrics.configurations.items():
+        if not entry.segments:
+            continue
+        rows = [[seg["label"], *[f"{seg['rmse'][k]:.3f}" for k in keys]] for seg in entry.segments]
+        blocks += [("h3", name), ("table", header, rows)]
+    return blocks
+
+
+def pwm_offset_text(metrics: ValidationMetrics) -> str:
+    """The hover PWM of log and simulation, motor by motor, in words computed from the data."""
+    if not metrics.log_hover_pwm:
+        return "The log has no motor PWM: the PWM columns are not scored."
+    logged = metrics.log_hover_pwm
+    parts = [
+        f"In the hovers (at least {segments.HOVER_AFTER_S:g} s after a setpoint change) the logged motors "
+        f"average m1..m4 = {', '.join(f'{v:.0f}' for v in logged)} counts."
     ]
     for name, entry in metrics.configurations.items():
-        plant = ", ".join(f"{k} = {v}" for k, v in entry.plant.items())
-        lines.append(
-            f"- **{name}**: {entry.description}. Controller release `{entry.release}`; "
-            f"plant parameters that differ from the FMU's defaults: {plant}."
+        if not entry.hover_pwm:
+            continue
+        diff = [s - lg for s, lg in zip(entry.hover_pwm, logged, strict=True)]
+        mean_pct = 100.0 * sum(diff) / sum(logged)
+        direction = "below" if mean_pct < 0 else "above"
+        parts.append(
+            f"**{name}** averages {', '.join(f'{v:.0f}' for v in entry.hover_pwm)} "
+            f"({', '.join(f'{d:+.0f}' for d in diff)}; {abs(mean_pct):.1f} % {direction} the log on average)."
         )
-    lines += ["", "## Figures", ""]
+    parts.append(
+        "A simulation that hovers below the log needs fewer counts for the same weight: its PWM-to-thrust "
+        "map "
+        "at its battery voltage gives more thrust per count than the real vehicle did (a heavier vehicle, "
+        "weaker motors or propellers, or a lower battery voltage than the model's would all do that); "
+        "above the log, the reverse. Differences between the motors come from the attitude trim."
+    )
+    return " ".join(parts)
+
+
+def report_blocks(metrics: ValidationMetrics, figures: list[tuple[str, str]]) -> list[tuple]:
+    flight = metrics.flight
+    name = flight.get("name", metrics.log)
+    title = (
+        f"Validation: the paper's {flight.get('simulated_s', 230):g} s flight"
+        if metrics.paper_flight
+        else f"Validation: {name}"
+    )
+    path = "both FMUs through the fmpy master" if metrics.path == "fmu" else "in-process models (no FMI)"
+    facts = [
+        f"flight: `{name}` ({flight.get('format', 'project')} format; "
+        f"files: {', '.join(flight.get('files', []))})",
+        f"source: {flight.get('source', '')}",
+        f"logged {flight.get('log_duration_s', 0):.2f} s in {flight.get('samples', 0)} samples; "
+        f"simulated {flight.get('simulated_s', 0):.2f} s ({metrics.samples})",
+        f"signals present: {', '.join(flight.get('signals', []))}",
+        f"{metrics.start_description}",
+        f"path: {path}; logged setpoints zero-order held; RMSE against the logged pose (pitch right-handed, "
+        "yaw error wrapped to ±180°) and the logged motor PWM where the log has it",
+        *[f"reader note: {n}" for n in flight.get("reader_notes", [])],
+    ]
+    if metrics.interrupted:
+        facts.append("**interrupted**: only the configurations that finished are scored")
+    blocks: list[tuple] = [
+        ("h1", title),
+        ("list", facts),
+        ("h2", "RMSE over the whole flight (cm, deg, PWM)"),
+    ]
+    table, notes = _rmse_table(metrics, late=False)
+    blocks.append(table)
+    blocks += [("p", f"**{n}** did not finish: {m}.") for n, m in notes]
+    if any(e.rmse_late is not None for e in metrics.configurations.values()):
+        table, _ = _rmse_table(metrics, late=True)
+        blocks += [("h2", f"RMSE from {LATE_FROM_S:g} s on (after the start transient)"), table]
+    blocks += [("p", f"Wall time of the whole run: {metrics.wall_s_total:.1f} s."), ("h2", "Configurations")]
+    items = []
+    for cname, entry in metrics.configurations.items():
+        plant = ", ".join(f"{k} = {v}" for k, v in entry.plant.items())
+        items.append(
+            f"**{cname}**: {entry.description}. Controller release `{entry.release}`; plant parameters that "
+            f"differ from the FMU's defaults: {plant}."
+        )
+    blocks.append(("list", items))
+    blocks += _step_blocks(metrics)
+    blocks += [("h2", "Motor PWM in hover"), ("p", pwm_offset_text(metrics))]
+    blocks += _segment_blocks(metrics)
+    blocks.append(("h2", "Figures"))
     for fname, caption in figures:
-        lines += [f"### {caption}", "", f"![{caption}]({fname})", ""]
-    path = out_dir / "report.md"
-    path.write_text("\n".join(lines))
-    return path
+        blocks += [("h3", caption), ("img", fname, caption)]
+    return blocks
+
+
+def write_report(metrics: ValidationMetrics, csvs: dict[str, Path], log: Table, out_dir: Path) -> Path:
+    """Figures plus report.md and report.html in out_dir; returns report.md's path."""
+    out_dir = Path(out_dir)
+    results = {n: read_result(p) for n, p in csvs.items() if Path(p).exists()}
+    figures = make_figures(results, log, out_dir, metrics.flight.get("name", metrics.log))
+    blocks = report_blocks(metrics, figures)
+    md, _ = write_both(blocks, out_dir, blocks[0][1])
+    return md
+
+
+def write_summary(flights: list[ValidationMetrics], out_dir: Path) -> Path:
+    """One report across several flights: each flight's RMSE table, then the RMSE pooled over all flights
+    (every sample of every flight weighs the same)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    blocks: list[tuple] = [("h1", f"Validation across {len(flights)} flights")]
+    pooled: dict[str, dict[str, list[float]]] = {}
+    for m in flights:
+        name = m.flight.get("name", m.log)
+        blocks += [
+            ("h2", f"{name}"),
+            ("p", f"{m.start_description}; full report: `{m.subdir}/report.md` (and report.html)."),
+            _rmse_table(m, late=False)[0],
+        ]
+        n = m.flight.get("samples", 1)
+        for cname, entry in m.configurations.items():
+            if entry.rmse is None:
+                continue
+            acc = pooled.setdefault(cname, {k: [0.0, 0.0] for k in RMSE_KEYS})
+            for k, v in entry.rmse.as_dict().items():
+                if v == v:
+                    acc[k][0] += n * v * v
+                    acc[k][1] += n
+    rows = []
+    for cname, acc in pooled.items():
+        cells = []
+        for col in COLUMNS:
+            if col.key in acc and acc[col.key][1]:
+                cells.append(format((acc[col.key][0] / acc[col.key][1]) ** 0.5, col.spec))
+            else:
+                cells.append("")
+        rows.append([cname, *cells])
+    blocks += [("h2", "RMSE across all flights (pooled over their samples)"), ("table", TITLES, rows)]
+    md, _ = write_both(blocks, out_dir, blocks[0][1])
+    return md

@@ -1,15 +1,21 @@
-"""The validation run: the paper's 230 s flight replayed through both FMUs (or in-process), scored like the
-paper's Table 3 (harness.validation.metrics), for the configurations of harness.validation.configurations.
+"""The validation run: a flight log replayed through both FMUs (or in-process), scored like Table 3
+of the paper (harness.validation.metrics), for the configurations of harness.validation.configurations.
 
 Protocol (harness/data/README.md, DESIGN.md "The master and the main job"): the logged setpoints at 100 Hz,
-zero-order held; the plant starts at (0, 0, 0.5) m, level and at rest, the controller as it boots; simulated
-time equals log time; samples at t = 0.00 ... 230.00 s (N = 23001), the sample at t being the plant output at
-t. Outputs (metrics.json, trajectories, figures, report.md) go to the directory the caller names.
+zero-order held; the start as the start protocol says (harness.validation.start: `paper` for the paper's
+flight, `log` for any other unless --start says otherwise); simulated time equals log time; samples every
+10 ms from t = 0 to the log's last sample (the paper's flight: to 230.00 s, N = 23001), the sample at t being
+the plant output at t. Any log read_flight_log accepts works (the project's CSV, cfclient's block files, a
+cflib CSV); PWM, vbat, rates and velocities are scored or used when the log has them. Outputs (metrics.json,
+trajectories, figures, report.md, report.html) go to the directory the caller names; several logs get one
+sub-directory each and a summary report across them.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -21,17 +27,32 @@ from harness.resources import data_file, fmu_cache_dir
 from harness.validation.configurations import (
     CONFIGURATIONS,
     DEFAULT_CONFIGURATIONS,
-    INITIAL_POSE,
     Configuration,
     plant_differences,
 )
-from harness.validation.logs import load_flight_log
-from harness.validation.metrics import ConfigurationMetrics, ValidationMetrics, rmse_against_log
+from harness.validation.logformats import read_flight_log, split_flights
+from harness.validation.metrics import LATE_FROM_S, ConfigurationMetrics, ValidationMetrics, rmse_against_log
+from harness.validation.start import Start, make_start
 
 DEFAULT_LOG = data_file("flight230_validation.csv")
 DEFAULT_OUT = Path("results") / "validation"  # under the working directory
-DURATION_MS = 230_000
+DURATION_MS = 230_000  # the paper's flight: Table 3 scores t = 0 ... 230 s
 SAMPLE_MS = 10
+
+
+def is_paper_flight(path: Path | str) -> bool:
+    """Whether a log file is the paper's flight (same bytes as the shipped one, wherever it lies)."""
+    path = Path(path)
+    if not path.is_file():
+        return False
+    if path.stat().st_size != DEFAULT_LOG.stat().st_size:
+        return False
+    return hashlib.sha256(path.read_bytes()).digest() == hashlib.sha256(DEFAULT_LOG.read_bytes()).digest()
+
+
+def log_duration_ms(log: Table, paper: bool) -> int:
+    """The simulated span: the log's own (its last sample), the paper's 230 s for the paper's flight."""
+    return DURATION_MS if paper else int(round(float(log["t_s"][-1]) * 1000.0))
 
 
 def fly_configuration(
@@ -45,16 +66,21 @@ def fly_configuration(
     progress: bool | None = None,
     pwm_source: str = "m",
     on_progress=None,
+    start: Start | None = None,
 ) -> FlightResult:
-    """One configuration's flight, through the FMUs (path='fmu') or the in-process models (path='direct')."""
-    schedule = schedule_from_table(log, str(log.path.name))
+    """One configuration's flight, through the FMUs (path='fmu') or the in-process models (path='direct'),
+    from the start protocol's initial state (default: the paper's)."""
+    start = start or make_start("paper", log)
+    schedule = start.schedule(schedule_from_table(log, str(log.path.name)))
+    plant_params = config.plant_params(start.plant)
     if path == "direct":
         from harness.cosim.inprocess import make_models, run_direct
 
-        plant, ctrl = make_models(config.preset, config.release, {**INITIAL_POSE, **config.plant_overrides})
+        overrides = {k: v for k, v in plant_params.items() if k != "preset"}
+        plant, ctrl = make_models(config.preset, config.release, overrides)
         return run_direct(
             plant, ctrl, schedule, duration_ms, record_interval_ms=SAMPLE_MS, out=out_csv, progress=progress,
-            label=config.name, pwm_source=pwm_source, on_progress=on_progress,
+            label=config.name, pwm_source=pwm_source, on_progress=on_progress, start_ms=start.start_ms,
         )  # fmt: skip
     from harness.cosim.fmi import Master
 
@@ -65,28 +91,65 @@ def fly_configuration(
     master = Master(
         fmus["CrazyfliePlant"],
         fmus["CrazyflieController"],
-        plant_params=config.plant_params(),
+        plant_params=plant_params,
         controller_params={"release": config.release},
     )
     return master.run(
         schedule, duration_ms, record_interval_ms=SAMPLE_MS, out=out_csv, progress=progress,
-        label=config.name, on_progress=on_progress,
+        label=config.name, on_progress=on_progress, start_ms=start.start_ms,
     )  # fmt: skip
 
 
 def _summary(
-    config: Configuration, result: FlightResult, log: Table, duration_ms: int
+    config: Configuration, result: FlightResult, log: Table, duration_ms: int, start: Start
 ) -> ConfigurationMetrics:
+    import numpy as np
+
+    from harness.validation import segments
+
     complete = result.ok and abs(result.t_end_s * 1000.0 - duration_ms) < 0.5
-    return ConfigurationMetrics(
+    entry = ConfigurationMetrics(
         rmse=rmse_against_log(result, log) if complete else None,
         release=config.release,
-        plant=plant_differences(config),
+        plant=plant_differences(config, start.plant),
         wall_s=round(result.wall_s, 2),
         status=result.status,
         description=config.description,
         message="" if complete else (result.message or f"stopped at t = {result.t_end_s:.3f} s"),
     )
+    if not complete:
+        return entry
+    if duration_ms > LATE_FROM_S * 1000:
+        entry.rmse_late = rmse_against_log(result, log, t_from_s=LATE_FROM_S)
+    for label, t0, t1 in segments.segments(log):
+        if t0 * 1000.0 <= duration_ms:
+            rmse = rmse_against_log(result, log, t_from_s=t0, t_to_s=t1 - 1e-6)
+            entry.segments.append({"label": label, "t0_s": t0, "t1_s": t1, "rmse": rmse.as_dict()})
+    t = result["t_s"]
+    sim = {"x": result["x"], "y": result["y"], "z": result["z"], "yaw": np.degrees(result["yaw"])}
+    entry.steps = segments.step_table(log, t, sim)
+    sim_log = _on_log_grid(result, log)
+    hover = segments.hover_mask(log) & sim_log["valid"]
+    if hover.any():
+        entry.hover_pwm = [float(np.mean(sim_log[f"m{k}"][hover])) for k in range(1, 5)]
+    return entry
+
+
+def _on_log_grid(result: FlightResult, log: Table) -> dict:
+    """The simulation's m1..m4 at the log's sample times (NaN where the simulation has no sample)."""
+    import numpy as np
+
+    sim_ms = np.rint(result["t_s"] * 1000.0).astype(np.int64)
+    log_ms = np.rint(log["t_s"] * 1000.0).astype(np.int64)
+    _, i_sim, i_log = np.intersect1d(sim_ms, log_ms, assume_unique=True, return_indices=True)
+    valid = np.zeros(len(log_ms), dtype=bool)
+    valid[i_log] = True
+    out: dict = {"valid": valid}
+    for k in range(1, 5):
+        column = np.full(len(log_ms), np.nan)
+        column[i_log] = result[f"m{k}"][i_sim]
+        out[f"m{k}"] = column
+    return out
 
 
 # Progress of worker processes, one slot per configuration (set by the pool initializer).
@@ -99,35 +162,72 @@ def _init_worker(shared) -> None:
 
 
 def _worker(
-    name: str, slot: int, log_path: str, fmus, path: str, out_csv: str, duration_ms: int, pwm_source: str
-):
+    name: str, slot: int, log_paths: list[str], fmus, path: str, out_csv: str, duration_ms: int,
+    pwm_source: str, protocol: str,
+):  # fmt: skip
     def report(t_ms: int) -> None:
         _SHARED[slot] = t_ms
 
-    log = load_flight_log(log_path)
+    log = read_flight_log(log_paths)
+    start = make_start(protocol, log)
     config = CONFIGURATIONS[name]
     result = fly_configuration(
         config, log, fmus=fmus, path=path, out_csv=Path(out_csv), duration_ms=duration_ms, progress=False,
-        pwm_source=pwm_source, on_progress=report,
+        pwm_source=pwm_source, on_progress=report, start=start,
     )  # fmt: skip
     _SHARED[slot] = duration_ms
-    return name, _summary(config, result, log, duration_ms)
+    return name, _summary(config, result, log, duration_ms, start)
+
+
+def _not_run(config: Configuration, start: Start, why: str) -> ConfigurationMetrics:
+    return ConfigurationMetrics(
+        rmse=None, release=config.release, plant=plant_differences(config, start.plant), wall_s=0.0,
+        status="interrupted", description=config.description, message=why,
+    )  # fmt: skip
+
+
+def _flight_info(log, duration_ms: int, paper: bool, protocol: str) -> dict:
+    t = log["t_s"]
+    sources = [str(p.name) for p in getattr(log, "sources", ()) or (log.path,)]
+    info = {
+        "name": log.path.name if len(sources) == 1 else log.path.parent.name,
+        "files": sources,
+        "format": getattr(log, "format", "project"),
+        "source": (
+            "the paper's flight (lukejrichardson/CrazyflieSimulation, see harness/data/README.md)"
+            if paper
+            else "a user's flight log"
+        ),
+        "log_duration_s": float(t[-1] - t[0]),
+        "simulated_s": duration_ms / 1000.0,
+        "samples": len(t),
+        "signals": [c for c in log.columns if c != "t_s"],
+        "start_protocol": protocol,
+    }
+    notes = list(getattr(log, "notes", []))
+    if notes:
+        info["reader_notes"] = notes
+    return info
 
 
 def run_validation(
     names: list[str] | None = None,
     *,
-    log_path: Path | str = DEFAULT_LOG,
+    log_path: Path | str | list = DEFAULT_LOG,
     out_dir: Path | str = DEFAULT_OUT,
     path: str = "fmu",
     jobs: int | None = None,
     progress: bool | None = None,
-    duration_ms: int = DURATION_MS,
+    duration_ms: int | None = None,
     pwm_source: str = "m",
     figures: bool = True,
     fmu_dir: Path | str | None = None,
+    start: str | None = None,
 ) -> ValidationMetrics:
-    """Fly the configurations, write metrics.json, trajectories, figures and report.md; return the metrics."""
+    """Fly the configurations on one flight, write metrics.json, trajectories, figures, report.md and
+    report.html; return the metrics. log_path is one flight: a file, or a cfclient session's files or
+    directory. duration_ms defaults to the log's own span; start to `paper` for the paper's flight and to
+    `log` for any other."""
     names = list(names or DEFAULT_CONFIGURATIONS)
     unknown = [n for n in names if n not in CONFIGURATIONS]
     if unknown:
@@ -136,7 +236,15 @@ def run_validation(
         )
     if path not in ("fmu", "direct"):
         raise ValueError(f"path must be 'fmu' or 'direct', got {path!r}")
-    log = load_flight_log(log_path)
+    log_paths = [str(p) for p in (log_path if isinstance(log_path, (list, tuple)) else [log_path])]
+    log = read_flight_log(log_paths)
+    paper = len(log_paths) == 1 and is_paper_flight(log_paths[0])
+    protocol = start or ("paper" if paper else "log")
+    start_state = make_start(protocol, log)
+    if duration_ms is None:
+        duration_ms = log_duration_ms(log, paper)
+    if duration_ms <= 0:
+        raise ValueError(f"{log.path}: the log spans {duration_ms} ms: nothing to simulate")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmus = None
@@ -148,27 +256,53 @@ def run_validation(
     csvs = {n: out_dir / f"trajectory_{n}.csv" for n in names}
     jobs = max(1, min(jobs or _cpu_count(), len(names)))
     configs: dict[str, ConfigurationMetrics] = {}
+    interrupted = False
     if jobs == 1:
         for name in names:
+            config = CONFIGURATIONS[name]
+            if interrupted:
+                configs[name] = _not_run(config, start_state, "not run: the run was interrupted")
+                continue
             result = fly_configuration(
-                CONFIGURATIONS[name], log, fmus=fmus, path=path, out_csv=csvs[name], duration_ms=duration_ms,
-                progress=progress, pwm_source=pwm_source,
+                config, log, fmus=fmus, path=path, out_csv=csvs[name], duration_ms=duration_ms,
+                progress=progress, pwm_source=pwm_source, start=start_state,
             )  # fmt: skip
-            configs[name] = _summary(CONFIGURATIONS[name], result, log, duration_ms)
+            configs[name] = _summary(config, result, log, duration_ms, start_state)
+            interrupted = result.status == "interrupted"
             if result.message:
                 print(f"{name}: {result.message}", file=sys.stderr)
     else:
-        configs = _run_parallel(names, jobs, log, fmus, path, csvs, duration_ms, pwm_source, progress)
+        configs, interrupted = _run_parallel(
+            names, jobs, log_paths, fmus, path, csvs, duration_ms, pwm_source, progress, start_state
+        )
+    import numpy as np
+
+    from harness.validation import segments
+
+    hover = segments.hover_mask(log)
     metrics = ValidationMetrics(
         configurations={n: configs[n] for n in names},
         log=log.path.name,
         samples=f"t = 0.00 ... {duration_ms / 1000:.2f} s every {SAMPLE_MS} ms",
-        initial_pose_m=[INITIAL_POSE["x0"], INITIAL_POSE["y0"], INITIAL_POSE["z0"]],
+        initial_pose_m=[float(start_state.plant[k]) for k in ("x0", "y0", "z0")],
         path=path,
         pwm_source=pwm_source,
         wall_s_total=round(time.perf_counter() - wall0, 2),
+        start=start_state.to_json(),
+        flight=_flight_info(log, duration_ms, paper, protocol),
+        paper_flight=paper,
+        log_steps=segments.step_table(
+            log, log["t_s"], {"x": log["x_m"], "y": log["y_m"], "z": log["z_m"], "yaw": log["yaw_deg"]}
+        ),
+        log_hover_pwm=(
+            [float(np.nanmean(log[f"m{k}_pwm"][hover])) for k in range(1, 5)]
+            if "m1_pwm" in log and hover.any()
+            else []
+        ),
+        start_description=start_state.describe(),
+        interrupted=interrupted,
     )
-    (out_dir / "metrics.json").write_text(json.dumps(metrics.to_json(), indent=2) + "\n")
+    _write_json(out_dir / "metrics.json", metrics.to_json())
     if figures:
         from harness.validation.report import write_report
 
@@ -176,15 +310,49 @@ def run_validation(
     return metrics
 
 
-def _cpu_count() -> int:
-    import os
+def _write_json(path: Path, data: dict) -> None:
+    """Written beside and renamed over: an interrupted write never leaves half a metrics.json."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    os.replace(tmp, path)
 
+
+def run_validations(
+    logs: list[str | Path], out_dir: Path | str = DEFAULT_OUT, **options
+) -> list[ValidationMetrics]:
+    """Several flights: one sub-directory per flight (its full report) and a summary report across them."""
+    flights = split_flights(logs)
+    if len(flights) == 1:
+        return [run_validation(log_path=[str(p) for p in flights[0]], out_dir=out_dir, **options)]
+    out_dir = Path(out_dir)
+    results = []
+    used: set[str] = set()
+    for files in flights:
+        stem = (files[0].stem if len(files) == 1 and files[0].is_file() else files[0].name) or "flight"
+        name, k = stem, 2
+        while name in used:
+            name, k = f"{stem}-{k}", k + 1
+        used.add(name)
+        m = run_validation(log_path=[str(p) for p in files], out_dir=out_dir / name, **options)
+        m.subdir = name
+        results.append(m)
+        if m.interrupted:
+            break
+    from harness.validation.report import write_summary
+
+    write_summary(results, out_dir)
+    return results
+
+
+def _cpu_count() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
 def _run_parallel(
-    names, jobs, log, fmus, path, csvs, duration_ms, pwm_source, progress
-) -> dict[str, ConfigurationMetrics]:
+    names, jobs, log_paths, fmus, path, csvs, duration_ms, pwm_source, progress, start_state
+) -> tuple[dict[str, ConfigurationMetrics], bool]:
+    """The configurations on `jobs` worker processes. Ctrl-C reaches the workers too (one process group):
+    each stops its flight and returns it as interrupted; those are collected, the rest marked not run."""
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -194,11 +362,16 @@ def _run_parallel(
     shared = ctx.Array("d", len(names), lock=False)
     meter = Progress(duration_ms * len(names), f"{len(names)} configurations on {jobs} processes", progress)
     out: dict[str, ConfigurationMetrics] = {}
-    with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker, initargs=(shared,)) as pool:
-        pending = {
-            pool.submit(_worker, n, i, str(log.path), fmus, path, str(csvs[n]), duration_ms, pwm_source)
-            for i, n in enumerate(names)
-        }
+    interrupted = False
+    pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker, initargs=(shared,))
+    futures = {
+        pool.submit(
+            _worker, n, i, log_paths, fmus, path, str(csvs[n]), duration_ms, pwm_source, start_state.protocol
+        ): n
+        for i, n in enumerate(names)
+    }
+    pending = set(futures)
+    try:
         while pending:
             done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
             for fut in done:
@@ -207,5 +380,19 @@ def _run_parallel(
                 if entry.message:
                     print(f"\n{name}: {entry.message}", file=sys.stderr)
             meter.update(int(sum(shared)))
-    meter.done()
-    return out
+    except KeyboardInterrupt:
+        interrupted = True
+        for fut in pending:
+            fut.cancel()
+        done, _ = wait(pending, timeout=30.0)
+        for fut in done:
+            if not fut.cancelled() and fut.exception() is None:
+                name, entry = fut.result()
+                out[name] = entry
+    finally:
+        meter.done()
+        pool.shutdown(wait=not interrupted, cancel_futures=True)
+    for n in names:
+        if n not in out:
+            out[n] = _not_run(CONFIGURATIONS[n], start_state, "not run: the run was interrupted")
+    return out, interrupted or any(e.status == "interrupted" for e in out.values())

@@ -1,7 +1,8 @@
 """The RMSE table of a validation run, one column list, rendered as aligned text (terminal) or Markdown.
 
-Rows: Table 3 as printed in the paper and as its analysis script printed it, then one row per configuration;
-a configuration that did not finish shows its status and message instead of numbers.
+Rows: Table 3 as printed in the paper and as its analysis script printed it (the paper's flight only), then
+one row per configuration; a configuration that did not finish shows its status and message instead of
+numbers. `late=True` gives the scores from 10 s on (no Table 3 rows: the paper scores the whole flight).
 """
 
 from __future__ import annotations
@@ -40,27 +41,35 @@ def _cells(values: dict[str, float], spec: str | None = None) -> list[str]:
     return out
 
 
-def table_rows(metrics: ValidationMetrics) -> tuple[list[list[str]], list[tuple[str, str]]]:
+def table_rows(
+    metrics: ValidationMetrics, late: bool = False
+) -> tuple[list[list[str]], list[tuple[str, str]]]:
     """The table's rows (label, then one cell per column) and the notes on configurations that failed."""
-    rows = [
-        ["Table 3 (paper, printed)", *_cells(TABLE3.pose(), ".2f")],
-        ["Table 3 (paper's script)", *_cells(TABLE3_SCRIPT.pose(), "g")],
-    ]
+    rows = []
+    if metrics.paper_flight and not late:
+        rows = [
+            ["Table 3 (paper, printed)", *_cells(TABLE3.pose(), ".2f")],
+            ["Table 3 (paper's script)", *_cells(TABLE3_SCRIPT.pose(), "g")],
+        ]
     notes = []
     for name, entry in metrics.configurations.items():
-        if entry.rmse is None:
+        rmse = entry.rmse_late if late else entry.rmse
+        if rmse is None:
             status = [f"{entry.status} (see below)", *[""] * (len(COLUMNS) - 2), f"{entry.wall_s:.1f}"]
             rows.append([name, *status])
             notes.append((name, entry.message))
         else:
-            rows.append([name, *_cells({**entry.rmse.as_dict(), "wall_s": entry.wall_s})])
+            rows.append([name, *_cells({**rmse.as_dict(), "wall_s": entry.wall_s})])
     return rows, notes
 
 
-def render(metrics: ValidationMetrics, markdown: bool = False) -> str:
+TITLES = ["configuration", *[c.title for c in COLUMNS]]
+
+
+def render(metrics: ValidationMetrics, markdown: bool = False, late: bool = False) -> str:
     """The table as Markdown (report.md) or as aligned text (the terminal)."""
-    rows, notes = table_rows(metrics)
-    titles = ["configuration", *[c.title for c in COLUMNS]]
+    rows, notes = table_rows(metrics, late)
+    titles = TITLES
     if markdown:
         lines = ["| " + " | ".join(titles) + " |", "|" + "---|" * len(titles)]
         lines += ["| " + " | ".join(r) + " |" for r in rows]
