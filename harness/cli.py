@@ -14,6 +14,7 @@ import argparse
 import sys
 from typing import Any
 
+from harness.cosim.setpoints import SetpointSchedule
 from harness.run import run_flight
 
 
@@ -35,6 +36,32 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_output_schedule(path: str) -> SetpointSchedule | None:
+    """A CSV written by `cfsim run` (its columns sp_active, x_sp, y_sp, z_sp, yaw_sp in rad) as a setpoint
+    schedule; None for any other CSV. The setpoint is the one held at each recorded sample, so a run
+    recorded every 10 ms replays its setpoints at 10 ms resolution."""
+    from harness.cosim.csvtable import read_table
+    from harness.cosim.setpoints import Setpoint
+
+    names = ("t_s", "sp_active", "x_sp", "y_sp", "z_sp", "yaw_sp")
+    try:
+        with open(path, encoding="utf-8-sig") as fh:
+            header = [h.strip() for h in fh.readline().split(",")]
+    except (OSError, UnicodeDecodeError):
+        return None  # load_setpoints reports the problem with the file
+    if not all(n in header for n in names) or "x_sp_m" in header:
+        return None
+    table = read_table(path, names)
+    times: list[int] = []
+    values: list[Setpoint] = []
+    for i in range(len(table)):
+        sp = Setpoint(bool(table["sp_active"][i] > 0.5), *(float(table[n][i]) for n in names[2:]))
+        if not values or sp != values[-1]:
+            times.append(round(float(table["t_s"][i]) * 1000.0))
+            values.append(sp)
+    return SetpointSchedule(tuple(times), tuple(values), f"{path} (a cfsim run's output)")
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     plant_params: dict[str, Any] = _key_values(args.param, "--param")
     ctrl_params: dict[str, Any] = _key_values(args.controller_param, "--controller-param")
@@ -42,11 +69,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
         plant_params["preset"] = args.preset
     if args.release:
         ctrl_params["release"] = args.release
+    setpoints = args.setpoints
+    replay = _run_output_schedule(setpoints) if setpoints else None
+    duration = args.duration
+    if replay is not None:
+        setpoints = replay
+        if duration is None:  # the run's own span, not just to its last setpoint change
+            from harness.cosim.recorder import read_result
+
+            duration = float(read_result(args.setpoints)["t_s"][-1])
     result = run_flight(
         args.plant,
         args.controller,
-        args.setpoints,
-        duration_s=args.duration,
+        setpoints,
+        duration_s=duration,
         plant_params=plant_params,
         controller_params=ctrl_params,
         mapping=args.mapping,
@@ -134,7 +170,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("run", help="fly a setpoint CSV or flight log (default: the built-in scenario)")
-    p.add_argument("setpoints", nargs="?", help="CSV with t_s, x_sp_m, y_sp_m, z_sp_m[, yaw_sp_deg, active]")
+    p.add_argument(
+        "setpoints",
+        nargs="?",
+        help="CSV with t_s, x_sp_m, y_sp_m, z_sp_m[, yaw_sp_deg, active], or a CSV that cfsim run wrote",
+    )
     p.add_argument("--plant", help="plant FMU (default: built into the cache if needed)")
     p.add_argument("--controller", help="controller FMU (default: built into the cache)")
     p.add_argument("--release", help="controller release parameter (2023.11, 2026.08, seed-simulink)")

@@ -181,6 +181,19 @@ class _Slave:
                 f"{self.role} FMU {self.info.path.name}: initialisation failed ({exc}){self.last_messages()}"
             ) from None
 
+    def parameters(self) -> dict[str, Any]:
+        """Every parameter's value as the FMU holds it now (after initialisation: as applied)."""
+        out: dict[str, Any] = {}
+        getter = {
+            "Real": self.fmu.getReal, "Integer": self.fmu.getInteger, "Boolean": self.fmu.getBoolean,
+            "String": self.fmu.getString,
+        }  # fmt: skip
+        for name, var in self.info.variables.items():
+            if var.causality == "parameter" and var.type in getter:
+                value = getter[var.type]([var.vr])[0]
+                out[name] = value.decode() if isinstance(value, bytes) else value
+        return out
+
     def close(self) -> None:
         # After fmi2Fatal no FMI function may be called on any instance of the FMU (FMI 2.0 §2.1.3): the
         # instance is left as it is (freeing a fatal pythonfmu instance crashed the next garbage collection).
@@ -271,6 +284,7 @@ class Master:
         controller_step_ms: int = 1,
     ) -> None:
         mapping = mapping or {}
+        self.mapping = mapping
         self.plant_info = read_fmu_info(plant, "plant")
         self.ctrl_info = read_fmu_info(controller, "controller")
         self.plant_names = check_interface(self.plant_info, mapping.get("plant"))
@@ -349,6 +363,8 @@ class Master:
             "controller_params": self.ctrl_params,
             "setpoints": setpoints.source,
             "record_interval_ms": record_interval_ms,
+            "mapping": self.mapping,
+            "start_ms": start_ms,
         }
         wall0 = time.perf_counter()
         slaves: list[_Slave] = []
@@ -361,6 +377,9 @@ class Master:
             stop_time = (duration_ms + max(self.ctrl_step_ms, self.plant_step_ms)) / 1000.0
             plant.setup(self.plant_params, stop_time, start_ms / 1000.0)
             ctrl.setup(self.ctrl_params, stop_time, start_ms / 1000.0)
+            # the sidecar records what the FMUs hold, not what was asked for: preset defaults included
+            meta["plant_parameters_applied"] = plant.parameters()
+            meta["controller_parameters_applied"] = ctrl.parameters()
             backend = FmiBackend(self, plant, ctrl, resolved)
             status, message, t_ms = fly(
                 backend, setpoints, duration_ms, recorder, record_interval_ms=record_interval_ms,

@@ -58,14 +58,7 @@ def _window_plot(
         t = res["t_s"]
         m = (t >= window[0]) & (t <= window[1])
         ax.plot(t[m], _sim_signal(res, name)[m], lw=1.1, color=_COLOURS.get(cfg), label=f"sim: {cfg}")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel(f"{name} ({_UNITS[name]})")
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(plt, fig, ax, path, title, f"{name} ({_UNITS[name]})")
 
 
 _SIGN_NOTE = {
@@ -225,11 +218,24 @@ def pwm_offset_text(metrics: ValidationMetrics) -> str:
             f"({', '.join(f'{d:+.0f}' for d in diff)}; {abs(mean_pct):.1f} % {direction} the log on average)."
         )
     parts.append(
-        "A simulation that hovers below the log needs fewer counts for the same weight: its PWM-to-thrust "
-        "map "
-        "at its battery voltage gives more thrust per count than the real vehicle did (a heavier vehicle, "
-        "weaker motors or propellers, or a lower battery voltage than the model's would all do that); "
-        "above the log, the reverse. Differences between the motors come from the attitude trim."
+        "A mean below the log's means the model needs fewer counts to carry the weight: its PWM-to-thrust "
+        "map at its battery voltage gives more thrust per count than the real vehicle did (a heavier "
+        "vehicle, weaker motors or propellers, or a lower battery voltage than the model's would all do "
+        "that); above the log, the reverse."
+    )
+    pair = 0.5 * (logged[0] + logged[2]) - 0.5 * (logged[1] + logged[3])
+    sim_pairs = [
+        0.5 * (e.hover_pwm[0] + e.hover_pwm[2]) - 0.5 * (e.hover_pwm[1] + e.hover_pwm[3])
+        for e in metrics.configurations.values()
+        if e.hover_pwm
+    ]
+    largest = max((abs(v) for v in sim_pairs), default=0.0)
+    parts.append(
+        f"The logged vehicle runs the m1/m3 pair {pair:+.0f} counts against the m2/m4 pair; the two "
+        "diagonal pairs spin in opposite directions, so this difference is the yaw-torque trim the real "
+        "vehicle needs (its rotors' drag torques do not balance at equal commands). The simulated vehicles "
+        f"need at most {largest:.0f} counts of it: each motor's figure shows the model offset from the log "
+        "by that trim as well as by the mean."
     )
     return " ".join(parts)
 

@@ -202,3 +202,55 @@ def test_metrics_json_has_no_nan(sixty):
     text = (sixty / "metrics.json").read_text()
     assert "NaN" not in text
     assert not math.isnan(json.loads(text)["configurations"]["firmware-2023.11"]["rmse"]["yaw_deg"])
+
+
+def test_a_runs_own_output_replays_as_its_setpoints_and_the_sidecar_holds_the_applied_values(tmp_path):
+    """Same setpoints, same FMUs, same parameters: the replay is the run, sample for sample."""
+    first, second = tmp_path / "first.csv", tmp_path / "second.csv"
+    base = ["run", "--duration", "3", "--preset", "paper-text", "--release", "2023.11", "--quiet"]
+    assert cli.main([*base, "--param", "z0=0.0", "--out", str(first)]) == 0
+    assert cli.main(["run", str(first), "--preset", "paper-text", "--release", "2023.11", "--quiet",
+                     "--out", str(second)]) == 0  # fmt: skip
+    a, b = (np.loadtxt(p, delimiter=",", skiprows=1) for p in (first, second))
+    assert a.shape == b.shape and np.array_equal(a, b)
+    side = json.loads(second.with_suffix(".json").read_text())
+    plant, ctrl = side["plant_parameters_applied"], side["controller_parameters_applied"]
+    assert plant["preset"] == "paper-text" and ctrl["release"] == "2023.11"
+    # values the preset chose, read back from the FMU, not only those given on the command line
+    assert plant["tau_motor"] == 0.0 and plant["mass"] == 0.032 and plant["z0"] == 0.0
+    assert side["mapping"] == {} and side["start_ms"] == 0 and "cfsim run's output" in side["setpoints"]
+
+
+def _interrupt_validate(tmp_path: Path, jobs: int, wait_for: str, duration: int) -> tuple[int, dict, Path]:
+    """Start `cfsim validate` in its own process group, Ctrl-C the group once `wait_for` is being written."""
+    import os
+    import signal
+    import sys
+    import time
+
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "harness.cli", "validate", "--path", "direct", "--config", "paper",
+           "--config", "best", "--jobs", str(jobs), "--duration", str(duration), "--out", str(out), "--quiet"]  # fmt: skip
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while not (out / wait_for).exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.1)
+    time.sleep(0.5)  # inside that flight (the in-process path flies about 8 s of flight per second)
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.communicate(timeout=120)
+    return proc.returncode, json.loads((out / "metrics.json").read_text()), out
+
+
+def test_ctrl_c_scores_the_configurations_that_finished_and_exits_130(tmp_path):
+    code, metrics, out = _interrupt_validate(tmp_path, 1, "trajectory_best.csv", 20)
+    assert code == 130 and metrics["status"] == "interrupted"
+    paper, best = metrics["configurations"]["paper"], metrics["configurations"]["best"]
+    assert paper["status"] == "ok" and paper["rmse"]["x_cm"] > 0
+    assert best["status"] == "interrupted" and best["rmse"] is None and "interrupted" in best["message"]
+    assert "interrupted" in (out / "report.md").read_text()
+
+
+def test_ctrl_c_stops_the_worker_processes_too(tmp_path):
+    code, metrics, _ = _interrupt_validate(tmp_path, 2, "trajectory_best.csv", 200)
+    assert code == 130 and metrics["status"] == "interrupted"
+    assert {e["status"] for e in metrics["configurations"].values()} == {"interrupted"}
