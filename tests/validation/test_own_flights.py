@@ -230,7 +230,8 @@ def _interrupt_validate(tmp_path: Path, jobs: int, wait_for: str, duration: int)
 
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "harness.cli", "validate", "--path", "direct", "--config", "paper",
-           "--config", "best", "--jobs", str(jobs), "--duration", str(duration), "--out", str(out), "--quiet"]  # fmt: skip
+           "--config", "best", "--jobs", str(jobs), "--duration", str(duration), "--out", str(out),
+           "--quiet"]  # fmt: skip
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     while not (out / wait_for).exists() and time.monotonic() < deadline and proc.poll() is None:
@@ -254,3 +255,16 @@ def test_ctrl_c_stops_the_worker_processes_too(tmp_path):
     code, metrics, _ = _interrupt_validate(tmp_path, 2, "trajectory_best.csv", 200)
     assert code == 130 and metrics["status"] == "interrupted"
     assert {e["status"] for e in metrics["configurations"].values()} == {"interrupted"}
+
+
+def test_the_trimmed_pre_roll_runs_through_the_fmus_bit_for_bit_like_in_process(tmp_path):
+    """The experiment starts at t = -30 s in both FMUs; the in-process path flies the same ticks."""
+    log = read_flight_log(_cut(tmp_path / "hover.csv", 101))
+    start = make_start("trimmed", log)
+    config = CONFIGURATIONS["best"]
+    flights = [
+        fly_configuration(config, log, path=p, duration_ms=1000, progress=False, start=start)
+        for p in ("direct", "fmu")
+    ]
+    assert flights[1].ok and flights[1]["t_s"][0] == 0.0 and len(flights[1]["t_s"]) == 101
+    assert np.array_equal(flights[0].data, flights[1].data)
