@@ -156,7 +156,7 @@ def _run_bench(argv: list[str]) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from harness.validation.configurations import CONFIGURATIONS
     from harness.validation.runs import DEFAULT_OUT
-    from harness.validation.start import PROTOCOLS
+    from harness.validation.start import PREROLL_MS, PROTOCOLS
 
     parser = argparse.ArgumentParser(
         prog="cfsim", description="Crazyflie 2.1 FMI twin: build, fly, validate."
@@ -213,8 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--start",
         choices=PROTOCOLS,
         help="start protocol: paper (0, 0, 0.5 m at rest, cold controller), log (the log's first pose and "
-        "velocity), trimmed (hover at the first pose after a 10 s pre-roll); default paper for the "
-        "paper's flight, log for any other",
+        f"velocity), trimmed (hover at the first pose after a {PREROLL_MS // 1000} s pre-roll); "
+        "default paper for the paper's flight, log for any other",
     )
     p.add_argument("--out", default=str(DEFAULT_OUT), help=f"output directory (default {DEFAULT_OUT})")
     p.add_argument(

@@ -190,7 +190,14 @@ class _Slave:
         }  # fmt: skip
         for name, var in self.info.variables.items():
             if var.causality == "parameter" and var.type in getter:
-                value = getter[var.type]([var.vr])[0]
+                try:
+                    value = getter[var.type]([var.vr])[0]
+                except Exception as exc:  # fmpy raises FMICallException with the failing status
+                    self.fatal = self.fatal or getattr(exc, "status", 0) == 4
+                    raise FmuStopError(
+                        f"{self.role} FMU {self.info.path.name}: reading parameter {name} back failed "
+                        f"({exc}){self.last_messages()}"
+                    ) from None
                 out[name] = value.decode() if isinstance(value, bytes) else value
         return out
 

@@ -83,6 +83,7 @@ class ConfigurationMetrics:
     segments: list[dict[str, Any]] = field(default_factory=list)  # label, t0_s, t1_s, rmse
     steps: list[dict[str, Any]] = field(default_factory=list)  # flightmetrics.StepResponse fields
     hover_pwm: list[float] = field(default_factory=list)  # mean m1..m4 in the hovers
+    extra: dict[str, float] = field(default_factory=dict)  # extra_rmse: vbat, rates, velocity if logged
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -93,6 +94,7 @@ class ConfigurationMetrics:
             "segments": _finite(self.segments),
             "steps": _finite(self.steps),
             "hover_pwm_mean": _finite(self.hover_pwm),
+            "rmse_logged_extras": _finite(self.extra),
             "controller": {"release": self.release},
             "plant": self.plant,
             "wall_s": self.wall_s,
@@ -176,6 +178,36 @@ def rmse_against_log(
         if f"m{k}_pwm" in log:
             out[f"m{k}_pwm"] = rms(result[f"m{k}"][i_sim] - log[f"m{k}_pwm"][i_log])
     return Rmse(**out)
+
+
+# Logged signals scored when a log has them: log column -> (simulated column, scale of the simulated value).
+EXTRA_SIGNALS: dict[str, tuple[str, float]] = {
+    "vbat_v": ("vbat", 1.0),
+    "gyro_x_dps": ("p", 180.0 / np.pi),
+    "gyro_y_dps": ("q", 180.0 / np.pi),
+    "gyro_z_dps": ("r", 180.0 / np.pi),
+    "vx_mps": ("vx", 1.0),
+    "vy_mps": ("vy", 1.0),
+    "vz_mps": ("vz", 1.0),
+}
+
+
+def extra_rmse(result: FlightResult, log: Table, t_from_s: float = -np.inf) -> dict[str, float]:
+    """RMSE of the optional logged signals the log has (battery V, body rates deg/s, velocity m/s), over
+    the samples where both have a finite value, named by the log's column."""
+    sim_ms = np.rint(result["t_s"] * 1000.0).astype(np.int64)
+    log_ms = np.rint(log["t_s"] * 1000.0).astype(np.int64)
+    common, i_sim, i_log = np.intersect1d(sim_ms, log_ms, assume_unique=True, return_indices=True)
+    keep = common >= t_from_s * 1000.0 - 0.5
+    i_sim, i_log = i_sim[keep], i_log[keep]
+    out: dict[str, float] = {}
+    for column, (sim_column, scale) in EXTRA_SIGNALS.items():
+        if column in log and sim_column in result.columns:
+            err = scale * result[sim_column][i_sim] - log[column][i_log]
+            err = err[np.isfinite(err)]
+            if err.size:
+                out[column] = float(np.sqrt(np.mean(err * err)))
+    return out
 
 
 def wrap_deg(err: np.ndarray) -> np.ndarray:

@@ -283,6 +283,17 @@ def report_blocks(metrics: ValidationMetrics, figures: list[tuple[str, str]]) ->
             f"differ from the FMU's defaults: {plant}."
         )
     blocks.append(("list", items))
+    extras = sorted({k for e in metrics.configurations.values() for k in e.extra})
+    if extras:
+        rows = [
+            [n, *(f"{e.extra[k]:.4g}" if k in e.extra else "" for k in extras)]
+            for n, e in metrics.configurations.items()
+        ]
+        blocks += [
+            ("h2", "Other logged signals (RMSE: V, deg/s, m/s)"),
+            ("p", "Scored because the log has them: battery voltage, gyro body rates, estimated velocity."),
+            ("table", ["configuration", *extras], rows),
+        ]
     blocks += _step_blocks(metrics)
     blocks += [("h2", "Motor PWM in hover"), ("p", pwm_offset_text(metrics))]
     blocks += _segment_blocks(metrics)

@@ -31,7 +31,13 @@ from harness.validation.configurations import (
     plant_differences,
 )
 from harness.validation.logformats import read_flight_log, split_flights
-from harness.validation.metrics import LATE_FROM_S, ConfigurationMetrics, ValidationMetrics, rmse_against_log
+from harness.validation.metrics import (
+    LATE_FROM_S,
+    ConfigurationMetrics,
+    ValidationMetrics,
+    extra_rmse,
+    rmse_against_log,
+)
 from harness.validation.start import Start, make_start
 
 DEFAULT_LOG = data_file("flight230_validation.csv")
@@ -119,6 +125,7 @@ def _summary(
     )
     if not complete:
         return entry
+    entry.extra = extra_rmse(result, log)
     if duration_ms > LATE_FROM_S * 1000:
         entry.rmse_late = rmse_against_log(result, log, t_from_s=LATE_FROM_S)
     for label, t0, t1 in segments.segments(log):

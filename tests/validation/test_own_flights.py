@@ -268,3 +268,37 @@ def test_the_trimmed_pre_roll_runs_through_the_fmus_bit_for_bit_like_in_process(
     ]
     assert flights[1].ok and flights[1]["t_s"][0] == 0.0 and len(flights[1]["t_s"]) == 101
     assert np.array_equal(flights[0].data, flights[1].data)
+
+
+def test_a_flight_scored_against_its_own_output_scores_zero_on_every_logged_signal(tmp_path):
+    """The twin's own flight written as a log with vbat, gyro rates and velocities: validating the same
+    configuration on it from that log's start must find no error on any channel it scores."""
+    first = fly_configuration(CONFIGURATIONS["best"], read_flight_log(DEFAULT_LOG), path="direct",
+                              duration_ms=12_000, progress=False)  # fmt: skip
+    deg = np.degrees
+    columns = {
+        "t_s": first["t_s"], "x_sp_m": first["x_sp"], "y_sp_m": first["y_sp"], "z_sp_m": first["z_sp"],
+        "yaw_sp_deg": deg(first["yaw_sp"]), "x_m": first["x"], "y_m": first["y"], "z_m": first["z"],
+        "roll_deg": deg(first["roll"]), "pitch_deg": deg(first["pitch"]), "yaw_deg": deg(first["yaw"]),
+        **{f"m{k}_pwm": first[f"m{k}"] for k in range(1, 5)}, "vbat_v": first["vbat"],
+        "gyro_x_dps": deg(first["p"]), "gyro_y_dps": deg(first["q"]), "gyro_z_dps": deg(first["r"]),
+        "vx_mps": first["vx"], "vy_mps": first["vy"], "vz_mps": first["vz"],
+    }  # fmt: skip
+    log = tmp_path / "own.csv"
+    np.savetxt(log, np.column_stack(list(columns.values())), delimiter=",", header=",".join(columns),
+               comments="", fmt="%.17g")  # fmt: skip
+    metrics = run_validation(["best"], log_path=log, out_dir=tmp_path / "out", path="direct", progress=False)
+    entry = metrics.configurations["best"]
+    assert metrics.start["velocity_source"] == "the log's vx/vy/vz"
+    assert set(entry.extra) == {
+        "vbat_v",
+        "gyro_x_dps",
+        "gyro_y_dps",
+        "gyro_z_dps",
+        "vx_mps",
+        "vy_mps",
+        "vz_mps",
+    }
+    for key, value in {**entry.rmse.as_dict(), **entry.extra}.items():
+        assert value < 1e-9, key
+    assert "Other logged signals" in (tmp_path / "out" / "report.md").read_text()
