@@ -290,15 +290,7 @@ def test_a_flight_scored_against_its_own_output_scores_zero_on_every_logged_sign
     metrics = run_validation(["best"], log_path=log, out_dir=tmp_path / "out", path="direct", progress=False)
     entry = metrics.configurations["best"]
     assert metrics.start["velocity_source"] == "the log's vx/vy/vz"
-    assert set(entry.extra) == {
-        "vbat_v",
-        "gyro_x_dps",
-        "gyro_y_dps",
-        "gyro_z_dps",
-        "vx_mps",
-        "vy_mps",
-        "vz_mps",
-    }
+    assert set(entry.extra) == {"vbat_v", *(f"gyro_{a}_dps" for a in "xyz"), *(f"v{a}_mps" for a in "xyz")}
     for key, value in {**entry.rmse.as_dict(), **entry.extra}.items():
         assert value < 1e-9, key
     assert "Other logged signals" in (tmp_path / "out" / "report.md").read_text()
