@@ -14,6 +14,7 @@ import argparse
 import sys
 from typing import Any
 
+from harness.cosim.setpoints import SetpointSchedule
 from harness.run import run_flight
 
 
@@ -35,6 +36,32 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_output_schedule(path: str) -> SetpointSchedule | None:
+    """A CSV written by `cfsim run` (its columns sp_active, x_sp, y_sp, z_sp, yaw_sp in rad) as a setpoint
+    schedule; None for any other CSV. The setpoint is the one held at each recorded sample, so a run
+    recorded every 10 ms replays its setpoints at 10 ms resolution."""
+    from harness.cosim.csvtable import read_table
+    from harness.cosim.setpoints import Setpoint
+
+    names = ("t_s", "sp_active", "x_sp", "y_sp", "z_sp", "yaw_sp")
+    try:
+        with open(path, encoding="utf-8-sig") as fh:
+            header = [h.strip() for h in fh.readline().split(",")]
+    except (OSError, UnicodeDecodeError):
+        return None  # load_setpoints reports the problem with the file
+    if not all(n in header for n in names) or "x_sp_m" in header:
+        return None
+    table = read_table(path, names)
+    times: list[int] = []
+    values: list[Setpoint] = []
+    for i in range(len(table)):
+        sp = Setpoint(bool(table["sp_active"][i] > 0.5), *(float(table[n][i]) for n in names[2:]))
+        if not values or sp != values[-1]:
+            times.append(round(float(table["t_s"][i]) * 1000.0))
+            values.append(sp)
+    return SetpointSchedule(tuple(times), tuple(values), f"{path} (a cfsim run's output)")
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     plant_params: dict[str, Any] = _key_values(args.param, "--param")
     ctrl_params: dict[str, Any] = _key_values(args.controller_param, "--controller-param")
@@ -42,11 +69,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
         plant_params["preset"] = args.preset
     if args.release:
         ctrl_params["release"] = args.release
+    setpoints = args.setpoints
+    replay = _run_output_schedule(setpoints) if setpoints else None
+    duration = args.duration
+    if replay is not None:
+        setpoints = replay
+        if duration is None:  # the run's own span, not just to its last setpoint change
+            from harness.cosim.recorder import read_result
+
+            duration = float(read_result(args.setpoints)["t_s"][-1])
     result = run_flight(
         args.plant,
         args.controller,
-        args.setpoints,
-        duration_s=args.duration,
+        setpoints,
+        duration_s=duration,
         plant_params=plant_params,
         controller_params=ctrl_params,
         mapping=args.mapping,
@@ -65,23 +101,31 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from harness.validation.runs import run_validation
+    from harness.validation.runs import DEFAULT_LOG, run_validations
     from harness.validation.tables import render
 
-    metrics = run_validation(
-        args.config,
-        log_path=args.log,
+    flights = run_validations(
+        args.log or [str(DEFAULT_LOG)],
         out_dir=args.out,
+        names=args.config,
         path=args.path,
         jobs=args.jobs,
         progress=False if args.quiet else None,
-        duration_ms=round(args.duration * 1000),
+        duration_ms=None if args.duration is None else round(args.duration * 1000),
         pwm_source=args.pwm_source,
         fmu_dir=args.fmu_dir,
+        start=args.start,
     )
-    print(render(metrics))
-    print(f"\nwall time {metrics.wall_s_total:.1f} s; results in {args.out}/ (report.md, metrics.json)")
-    return 1 if metrics.failed else 0
+    for metrics in flights:
+        if len(flights) > 1:
+            print(f"\n{metrics.flight.get('name', metrics.log)} ({metrics.start.get('protocol')} start)")
+        print(render(metrics))
+    wall = sum(m.wall_s_total for m in flights)
+    print(f"\nwall time {wall:.1f} s; results in {args.out}/ (report.md, report.html, metrics.json)")
+    if any(m.interrupted for m in flights):
+        print("cfsim: interrupted; metrics.json and the report cover the configurations that finished")
+        return 130
+    return 1 if any(m.failed for m in flights) else 0
 
 
 def _run_check(argv: list[str]) -> int:
@@ -111,7 +155,8 @@ def _run_bench(argv: list[str]) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     from harness.validation.configurations import CONFIGURATIONS
-    from harness.validation.runs import DEFAULT_LOG, DEFAULT_OUT, DURATION_MS
+    from harness.validation.runs import DEFAULT_OUT
+    from harness.validation.start import PREROLL_MS, PROTOCOLS
 
     parser = argparse.ArgumentParser(
         prog="cfsim", description="Crazyflie 2.1 FMI twin: build, fly, validate."
@@ -125,7 +170,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("run", help="fly a setpoint CSV or flight log (default: the built-in scenario)")
-    p.add_argument("setpoints", nargs="?", help="CSV with t_s, x_sp_m, y_sp_m, z_sp_m[, yaw_sp_deg, active]")
+    p.add_argument(
+        "setpoints",
+        nargs="?",
+        help="CSV with t_s, x_sp_m, y_sp_m, z_sp_m[, yaw_sp_deg, active], or a CSV that cfsim run wrote",
+    )
     p.add_argument("--plant", help="plant FMU (default: built into the cache if needed)")
     p.add_argument("--controller", help="controller FMU (default: built into the cache)")
     p.add_argument("--release", help="controller release parameter (2023.11, 2026.08, seed-simulink)")
@@ -146,12 +195,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("validate", help="replay the paper's 230 s flight and compare with Table 3")
+    p = sub.add_parser(
+        "validate",
+        help="replay flight logs (default: the paper's 230 s flight) and score the twin against them",
+    )
     p.add_argument(
         "--config", action="append", choices=list(CONFIGURATIONS), help="one configuration (repeatable)"
     )
     p.add_argument(
-        "--log", default=str(DEFAULT_LOG), help="flight log (default: the shipped flight230_validation.csv)"
+        "--log",
+        nargs="+",
+        metavar="FILE",
+        help="flight log(s): a project CSV, cfclient block files or their directory, a cflib CSV; several "
+        "flights give one report across them (default: the shipped flight230_validation.csv)",
+    )
+    p.add_argument(
+        "--start",
+        choices=PROTOCOLS,
+        help="start protocol: paper (0, 0, 0.5 m at rest, cold controller), log (the log's first pose and "
+        f"velocity), trimmed (hover at the first pose after a {PREROLL_MS // 1000} s pre-roll); "
+        "default paper for the paper's flight, log for any other",
     )
     p.add_argument("--out", default=str(DEFAULT_OUT), help=f"output directory (default {DEFAULT_OUT})")
     p.add_argument(
@@ -160,7 +223,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--path", choices=("fmu", "direct"), default="fmu", help="through the FMUs or in-process")
     p.add_argument("--jobs", type=int, help="parallel processes (default: one per core)")
-    p.add_argument("--duration", type=float, default=DURATION_MS / 1000, help=argparse.SUPPRESS)
+    p.add_argument(
+        "--duration", type=float, help="simulated seconds (default: the log's own; the paper's flight: 230)"
+    )
     p.add_argument(
         "--pwm-source",
         choices=("m", "pwm"),

@@ -148,7 +148,7 @@ class _Slave:
                 f"{self.role} FMU {self.info.path.name}: {what} returned {name}{at}{self.last_messages()}"
             )
 
-    def setup(self, params: dict[str, Any], stop_time: float) -> None:
+    def setup(self, params: dict[str, Any], stop_time: float, start_time: float = 0.0) -> None:
         try:
             self.fmu.instantiate(callbacks=self.callbacks)
         except Exception as exc:
@@ -158,7 +158,7 @@ class _Slave:
         self.instantiated = True
         self.c = ctypes.c_void_p(self.fmu.component)
         try:
-            self.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)
+            self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
             # Strings first: a preset or release selects defaults that the single parameters then override.
             for name, value in sorted(
                 params.items(), key=lambda kv: self.info.variables[kv[0]].type != "String"
@@ -180,6 +180,26 @@ class _Slave:
             raise FmuStopError(
                 f"{self.role} FMU {self.info.path.name}: initialisation failed ({exc}){self.last_messages()}"
             ) from None
+
+    def parameters(self) -> dict[str, Any]:
+        """Every parameter's value as the FMU holds it now (after initialisation: as applied)."""
+        out: dict[str, Any] = {}
+        getter = {
+            "Real": self.fmu.getReal, "Integer": self.fmu.getInteger, "Boolean": self.fmu.getBoolean,
+            "String": self.fmu.getString,
+        }  # fmt: skip
+        for name, var in self.info.variables.items():
+            if var.causality == "parameter" and var.type in getter:
+                try:
+                    value = getter[var.type]([var.vr])[0]
+                except Exception as exc:  # fmpy raises FMICallException with the failing status
+                    self.fatal = self.fatal or getattr(exc, "status", 0) == 4
+                    raise FmuStopError(
+                        f"{self.role} FMU {self.info.path.name}: reading parameter {name} back failed "
+                        f"({exc}){self.last_messages()}"
+                    ) from None
+                out[name] = value.decode() if isinstance(value, bytes) else value
+        return out
 
     def close(self) -> None:
         # After fmi2Fatal no FMI function may be called on any instance of the FMU (FMI 2.0 §2.1.3): the
@@ -271,6 +291,7 @@ class Master:
         controller_step_ms: int = 1,
     ) -> None:
         mapping = mapping or {}
+        self.mapping = mapping
         self.plant_info = read_fmu_info(plant, "plant")
         self.ctrl_info = read_fmu_info(controller, "controller")
         self.plant_names = check_interface(self.plant_info, mapping.get("plant"))
@@ -327,8 +348,10 @@ class Master:
         progress: bool | None = None,
         label: str = "",
         on_progress: Callable[[int], None] | None = None,
+        start_ms: int = 0,
     ) -> FlightResult:
-        """Fly the schedule for duration_ms; an FMU failure or divergence ends the run; result says why."""
+        """Fly the schedule for duration_ms (from start_ms <= 0: a pre-roll, unrecorded); an FMU failure or
+        divergence ends the run; the result says why."""
         if duration_ms < 0 or record_interval_ms < 1:
             raise ValueError("duration must be >= 0 ms and the record interval >= 1 ms")
         record = list(record) if record is not None else [*DEFAULT_RECORD, *self.available_optional()]
@@ -347,6 +370,8 @@ class Master:
             "controller_params": self.ctrl_params,
             "setpoints": setpoints.source,
             "record_interval_ms": record_interval_ms,
+            "mapping": self.mapping,
+            "start_ms": start_ms,
         }
         wall0 = time.perf_counter()
         slaves: list[_Slave] = []
@@ -357,13 +382,16 @@ class Master:
             ctrl = _Slave(self.ctrl_info, "controller")
             slaves.append(ctrl)
             stop_time = (duration_ms + max(self.ctrl_step_ms, self.plant_step_ms)) / 1000.0
-            plant.setup(self.plant_params, stop_time)
-            ctrl.setup(self.ctrl_params, stop_time)
+            plant.setup(self.plant_params, stop_time, start_ms / 1000.0)
+            ctrl.setup(self.ctrl_params, stop_time, start_ms / 1000.0)
+            # the sidecar records what the FMUs hold, not what was asked for: preset defaults included
+            meta["plant_parameters_applied"] = plant.parameters()
+            meta["controller_parameters_applied"] = ctrl.parameters()
             backend = FmiBackend(self, plant, ctrl, resolved)
             status, message, t_ms = fly(
                 backend, setpoints, duration_ms, recorder, record_interval_ms=record_interval_ms,
                 controller_step_ms=self.ctrl_step_ms, plant_step_ms=self.plant_step_ms, progress=progress,
-                label=label, on_progress=on_progress,
+                label=label, on_progress=on_progress, start_ms=start_ms,
             )  # fmt: skip
         except FmuStopError as exc:
             status, message = "fmu-error", str(exc)
