@@ -14,6 +14,7 @@ import argparse
 import sys
 from typing import Any
 
+from harness.cosim import interrupt
 from harness.run import run_flight
 
 
@@ -42,7 +43,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
         plant_params["preset"] = args.preset
     if args.release:
         ctrl_params["release"] = args.release
-    result = run_flight(
+    with interrupt.stop_requests():
+        result = _fly(args, plant_params, ctrl_params)
+    written = result.meta.get("output", args.out)
+    print(f"wrote {written} ({len(result.data)} samples, {result.wall_s:.1f} s wall)")
+    if result.status == "interrupted":
+        print(f"cfsim: run {result.message}", file=sys.stderr)
+        return interrupt.EXIT_STATUS
+    if not result.ok:
+        print(f"cfsim: run stopped: {result.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _fly(args: argparse.Namespace, plant_params: dict[str, Any], ctrl_params: dict[str, Any]) -> Any:
+    return run_flight(
         args.plant,
         args.controller,
         args.setpoints,
@@ -57,11 +72,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         out=args.out,
         progress=False if args.quiet else None,
     )
-    print(f"wrote {args.out} ({len(result.data)} samples, {result.wall_s:.1f} s wall)")
-    if not result.ok:
-        print(f"cfsim: run stopped: {result.message}", file=sys.stderr)
-        return 1
-    return 0
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
@@ -96,7 +106,8 @@ def _run_check(argv: list[str]) -> int:
         return 2
     parser = argparse.ArgumentParser(prog="cfsim check", description="FMI compliance gate of the FMUs")
     compliance.add_arguments(parser)
-    return int(compliance.main(parser.parse_args(argv)) or 0)
+    args = parser.parse_args(argv)
+    return _interruptible(lambda: compliance.main(args))
 
 
 def _run_bench(argv: list[str]) -> int:
@@ -106,7 +117,20 @@ def _run_bench(argv: list[str]) -> int:
     except ImportError as exc:
         print(f"cfsim bench: the benchmarks package is not available: {exc}", file=sys.stderr)
         return 2
-    return int(bench_cosim.main(argv) or 0)
+    return _interruptible(lambda: bench_cosim.main(argv))
+
+
+def _interruptible(command: Any) -> int:
+    """Run a command under interrupt.stop_requests; a stop request ends it with status 130."""
+    with interrupt.stop_requests():
+        try:
+            status = int(command() or 0)
+        except interrupt.Interrupted:
+            status = interrupt.EXIT_STATUS
+    if interrupt.requested():
+        print("cfsim: interrupted", file=sys.stderr)
+        return interrupt.EXIT_STATUS
+    return status
 
 
 def build_parser() -> argparse.ArgumentParser:

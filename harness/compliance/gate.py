@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from harness.compliance.result import CheckResult
+from harness.cosim import interrupt
 from harness.resources import fmu_cache_dir
 
 GROUPS = ("static", "sequence", "misuse", "libcosim", "ssp", "swap", "host")
@@ -107,6 +108,7 @@ def run_checks(
         results.extend((group, r) for r in items)
 
     for group in groups:
+        interrupt.raise_if_requested(f"before the {group} checks")
         t0 = time.perf_counter()
         if group == "static":
             add(group, static_checks([plant, controller]))

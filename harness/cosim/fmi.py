@@ -14,6 +14,7 @@ Real -> Integer rounds to the nearest integer, halves away from zero, and satura
 from __future__ import annotations
 
 import ctypes
+import itertools
 import math
 import shutil
 import time
@@ -92,6 +93,25 @@ def coerce_value(info: FmuInfo, var: Variable, value: Any) -> Any:
         raise InterfaceError(f"{where}: {value!r} is not a valid {var.type} value") from None
 
 
+# fmpy's logger proxy (fmpy.logging.addLoggerProxy) keeps one Python logger for the whole process: the one
+# registered last. With one logger per instance, the plant's messages went to the controller's tail and a
+# plant refusal came back without its reason. So every instance registers the same logger, which files each
+# message under the instance name it comes with; instance names are made unique per process.
+_LOG_TAILS: dict[str, deque[str]] = {}
+_instance_count = itertools.count(1)
+
+
+def _route_log(env, instance_name, status, category, message) -> None:
+    name = instance_name.decode("utf-8", "replace") if instance_name else ""
+    text = message.decode("utf-8", "replace") if message else ""
+    tail = _LOG_TAILS.get(name)
+    if tail is not None:
+        tail.append(f"[{STATUS_NAMES[status] if 0 <= status < 6 else status}] {text}")
+
+
+_LOGGER = fmi2CallbackLoggerTYPE(_route_log)
+
+
 class _Slave:
     """One instantiated FMU with cached raw FMI functions and a tail of its log messages."""
 
@@ -99,6 +119,8 @@ class _Slave:
         self.info = info
         self.role = info.role
         self.log: deque[str] = deque(maxlen=20)
+        self.instance_name = f"{instance_name}#{next(_instance_count)}"
+        _LOG_TAILS[self.instance_name] = self.log
         self.unzip_dir = None
         try:
             self.unzip_dir = extract(str(info.path))
@@ -106,14 +128,15 @@ class _Slave:
                 guid=info.guid,
                 unzipDirectory=self.unzip_dir,
                 modelIdentifier=info.model_identifier,
-                instanceName=instance_name,
+                instanceName=self.instance_name,
             )
         except Exception as exc:  # a bad archive or a missing/unloadable binary for this platform
             if self.unzip_dir is not None:
                 shutil.rmtree(self.unzip_dir, ignore_errors=True)
+            _LOG_TAILS.pop(self.instance_name, None)
             raise FmuStopError(f"{self.role} FMU {info.path.name}: cannot be loaded ({exc})") from None
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
+        self.callbacks.logger = _LOGGER
         from fmpy import calloc, free
 
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
@@ -132,10 +155,6 @@ class _Slave:
         self.set = {"Real": f["fmi2SetReal"], "Integer": f["fmi2SetInteger"], "Boolean": f["fmi2SetBoolean"]}
         self.c: ctypes.c_void_p | None = None
 
-    def _logger(self, env, instance_name, status, category, message) -> None:
-        text = message.decode("utf-8", "replace") if message else ""
-        self.log.append(f"[{STATUS_NAMES[status] if 0 <= status < 6 else status}] {text}")
-
     def last_messages(self) -> str:
         return ("; FMU log: " + " | ".join(self.log)) if self.log else ""
 
@@ -150,7 +169,7 @@ class _Slave:
 
     def setup(self, params: dict[str, Any], stop_time: float) -> None:
         try:
-            self.fmu.instantiate(callbacks=self.callbacks)
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
         except Exception as exc:
             raise FmuStopError(
                 f"{self.role} FMU {self.info.path.name}: instantiation failed ({exc}){self.last_messages()}"
@@ -193,6 +212,22 @@ class _Slave:
             except Exception:  # a failed instance may refuse; nothing more can be done for it
                 pass
         shutil.rmtree(self.unzip_dir, ignore_errors=True)
+        _LOG_TAILS.pop(self.instance_name, None)
+
+    def parameter_values(self) -> dict[str, Any]:
+        """Every parameter's value as the FMU reports it after initialisation (what the run flew)."""
+        get = {
+            "Real": self.fmu.getReal,
+            "Integer": self.fmu.getInteger,
+            "Boolean": self.fmu.getBoolean,
+            "String": self.fmu.getString,
+        }
+        out: dict[str, Any] = {}
+        for name, var in sorted(self.info.variables.items()):
+            if var.causality == "parameter" and var.type in get:
+                value = get[var.type]([var.vr])[0]
+                out[name] = value.decode("utf-8", "replace") if isinstance(value, bytes) else value
+        return out
 
 
 @dataclass
@@ -359,6 +394,8 @@ class Master:
             stop_time = (duration_ms + max(self.ctrl_step_ms, self.plant_step_ms)) / 1000.0
             plant.setup(self.plant_params, stop_time)
             ctrl.setup(self.ctrl_params, stop_time)
+            for key, slave in (("plant_effective", plant), ("controller_effective", ctrl)):
+                meta[key] = slave.parameter_values()
             backend = FmiBackend(self, plant, ctrl, resolved)
             status, message, t_ms = fly(
                 backend, setpoints, duration_ms, recorder, record_interval_ms=record_interval_ms,

@@ -23,6 +23,7 @@ import math
 from collections.abc import Callable
 from typing import Protocol
 
+from harness.cosim.interrupt import FLAG as STOP_FLAG
 from harness.cosim.progress import Progress
 from harness.cosim.recorder import Recorder
 from harness.cosim.setpoints import Setpoint, SetpointSchedule
@@ -81,9 +82,12 @@ def fly(
     tilt_max, speed2_max = MAX_TILT_RAD, MAX_SPEED * MAX_SPEED
     meter = Progress(duration_ms, label, progress)
     held: Setpoint | None = None
+    stop = STOP_FLAG
     t_ms = 0
     try:
         for t_ms in range(duration_ms + 1):
+            if stop[0]:  # a SIGINT/SIGTERM under harness.cosim.interrupt.stop_requests, seen between ticks
+                return "interrupted", f"interrupted at t = {t_ms / 1000:.3f} s", t_ms
             sp = held_at(t_ms)
             if sp is not held:
                 apply(sp, t_ms)

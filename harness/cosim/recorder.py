@@ -3,12 +3,18 @@
 The CSV has one header row of plain column names (so `pandas.read_csv(path)["z"]` works); the units and the
 run's facts (status, stop message, settings) go to a sidecar `<name>.json`. Rows are written as they are
 recorded, so a run that stops early keeps everything up to that point on disk.
+
+Rows stream to a temporary file next to the target, renamed when the run ends: a run that finishes
+replaces the target; one that stops early (FMU refusal, divergence, interrupt) never replaces an existing
+file: its rows then go to `<stem>.partial<suffix>` (and `<stem>.partial.json`), and the result's
+`meta["output"]` says where they went.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -51,6 +57,24 @@ def sidecar_path(csv_path: Path) -> Path:
     return csv_path.with_suffix(".json")
 
 
+def check_output_path(path: Path) -> None:
+    """Refuse an output path whose sidecar would be the file itself, or that is a directory."""
+    if path.suffix.lower() == ".json":
+        raise ValueError(f"output {path}: the CSV must not end in .json (its sidecar is <name>.json)")
+    if path.is_dir():
+        raise ValueError(f"output {path} is a directory; give a CSV file name")
+
+
+def _tmp_name(path: Path) -> Path:
+    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    tmp = _tmp_name(path)
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
 class Recorder:
     """Collects rows; with a path, streams them to CSV as well."""
 
@@ -62,8 +86,10 @@ class Recorder:
         self._fh = None
         self._writer = None
         if self.path is not None:
+            check_output_path(self.path)
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._fh = self.path.open("w", newline="")
+            self._tmp = _tmp_name(self.path)
+            self._fh = self._tmp.open("w", newline="")
             self._writer = csv.writer(self._fh)
             self._writer.writerow(self.columns)
 
@@ -81,6 +107,12 @@ class Recorder:
         if self._fh is not None:
             self._fh.close()
             self._fh = None
+            target = self.path
+            if status != "ok" and target.exists():
+                target = target.with_name(f"{target.stem}.partial{target.suffix}")
+            os.replace(self._tmp, target)
+            meta = {**meta, "output": str(target)}
+            result.meta = meta
             sidecar = {
                 "columns": {c: self.units.get(c, "") for c in self.columns},
                 "status": status,
@@ -89,7 +121,7 @@ class Recorder:
                 "wall_s": round(wall_s, 3),
                 **meta,
             }
-            sidecar_path(self.path).write_text(json.dumps(sidecar, indent=2) + "\n")
+            _write_atomically(sidecar_path(target), json.dumps(sidecar, indent=2) + "\n")
         return result
 
 
