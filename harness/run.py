@@ -6,6 +6,8 @@ harness.resources when missing or stale), the built-in scenario, 1 ms communicat
 
 from __future__ import annotations
 
+import tempfile
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -39,41 +41,46 @@ def run_flight(
     out: str | Path | None = None,
     progress: bool | None = None,
 ) -> FlightResult:
-    """Fly `setpoints` (a schedule, a CSV/log path, or None for the built-in scenario) with two FMUs."""
-    ssp_plant = ssp_ctrl = None
-    if isinstance(mapping, (str, Path)):
-        mapping, ssp_plant, ssp_ctrl = load_mapping(mapping)
-    plant = plant or ssp_plant
-    controller = controller or ssp_ctrl
-    if plant is None or controller is None:
-        from harness.build import ensure_built
+    """Fly `setpoints` (a schedule, a CSV/log path, or None for the built-in scenario) with two FMUs.
 
-        built = ensure_built(fmu_cache_dir())
-        plant = plant or built["CrazyfliePlant"]
-        controller = controller or built["CrazyflieController"]
-    if setpoints is None:
-        schedule, end_ms = default_scenario()
-    elif isinstance(setpoints, SetpointSchedule):
-        schedule, end_ms = setpoints, setpoints.end_ms
-    else:
-        schedule, end_ms = load_setpoints(setpoints)
-    duration_ms = end_ms if duration_s is None else round(duration_s * 1000.0)
-    if duration_ms < 0:
-        raise ValueError(f"duration must be >= 0 s, got {duration_s!r}")
-    master = Master(
-        plant,
-        controller,
-        mapping=mapping,
-        plant_params=plant_params,
-        controller_params=controller_params,
-        plant_step_ms=_whole_ms(plant_step_s, "the plant step"),
-        controller_step_ms=_whole_ms(controller_step_s, "the controller step"),
-    )
-    return master.run(
-        schedule,
-        duration_ms,
-        record=record,
-        record_interval_ms=_whole_ms(record_interval_s, "the record interval"),
-        out=out,
-        progress=progress,
-    )
+    `mapping` may be an SSP file: its FMUs are flown unless `plant`/`controller` are given, from a private
+    temporary folder that is removed when the run ends."""
+    with ExitStack() as stack:
+        ssp_plant = ssp_ctrl = None
+        if isinstance(mapping, (str, Path)):
+            tmp = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="cfsim-ssp-")))
+            mapping, ssp_plant, ssp_ctrl = load_mapping(mapping, tmp)
+        plant = plant or ssp_plant
+        controller = controller or ssp_ctrl
+        if plant is None or controller is None:
+            from harness.build import ensure_built
+
+            built = ensure_built(fmu_cache_dir())
+            plant = plant or built["CrazyfliePlant"]
+            controller = controller or built["CrazyflieController"]
+        if setpoints is None:
+            schedule, end_ms = default_scenario()
+        elif isinstance(setpoints, SetpointSchedule):
+            schedule, end_ms = setpoints, setpoints.end_ms
+        else:
+            schedule, end_ms = load_setpoints(setpoints)
+        duration_ms = end_ms if duration_s is None else round(duration_s * 1000.0)
+        if duration_ms < 0:
+            raise ValueError(f"duration must be >= 0 s, got {duration_s!r}")
+        master = Master(
+            plant,
+            controller,
+            mapping=mapping,
+            plant_params=plant_params,
+            controller_params=controller_params,
+            plant_step_ms=_whole_ms(plant_step_s, "the plant step"),
+            controller_step_ms=_whole_ms(controller_step_s, "the controller step"),
+        )
+        return master.run(
+            schedule,
+            duration_ms,
+            record=record,
+            record_interval_ms=_whole_ms(record_interval_s, "the record interval"),
+            out=out,
+            progress=progress,
+        )

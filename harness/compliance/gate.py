@@ -90,8 +90,21 @@ def _resolve(args: argparse.Namespace) -> tuple[Path, Path, Path]:
     for fmu in (plant, controller):
         if not fmu.is_file():
             raise ValueError(f"FMU not found: {fmu}")
-    # ssp_checks writes the system file of the two FMUs when it is missing or holds other FMUs
-    return plant, controller, (dist / "CrazyflieSystem.ssp").resolve()
+    ssp = (dist / "CrazyflieSystem.ssp").resolve()
+    if not (args.plant and args.controller):
+        _build_ssp_if_older(ssp, plant, controller)
+    # otherwise the SSP is checked as it is: one that holds other FMUs fails the ssp checks
+    return plant, controller, ssp
+
+
+def _build_ssp_if_older(ssp: Path, plant: Path, controller: Path) -> None:
+    """Part of the build step: the system file of FMUs the gate built itself, when missing or older."""
+    from harness.cosim.ssp import write_system_ssp
+
+    newest = max(plant.stat().st_mtime, controller.stat().st_mtime)
+    if not ssp.is_file() or ssp.stat().st_mtime < newest:
+        print(f"building {ssp} ...", file=sys.stderr)
+        write_system_ssp(plant, controller, ssp)
 
 
 def run_checks(

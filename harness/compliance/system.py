@@ -165,13 +165,19 @@ def _ssp_contents_match(ssp: Path, plant: Path, controller: Path) -> bool:
 
 
 def ssp_checks(plant: Path, controller: Path, ssp: Path) -> list[CheckResult]:
-    from harness.cosim.ssp import read_system_ssp, write_system_ssp
+    from harness.cosim.ssp import read_system_ssp
 
-    results = []
-    notes = []
     if not _ssp_contents_match(ssp, plant, controller):
-        notes.append(f"{ssp.name} was missing or held other FMUs: rewritten from the FMUs under test")
-        write_system_ssp(plant, controller, ssp)
+        # checked as shipped: rewriting it here would make the gate check its own output
+        return [
+            CheckResult(
+                f"{ssp.name}: SSP 1.0 archive with both FMUs under test",
+                False,
+                [f"{ssp} is missing or holds other FMUs than those under test; rebuild it (cfsim build)"],
+            )
+        ]
+    results = []
+    notes: list[str] = []
     with tempfile.TemporaryDirectory() as tmp:
         p, c, conns = read_system_ssp(ssp, extract_to=tmp)
         same = p.read_bytes() == plant.read_bytes() and c.read_bytes() == controller.read_bytes()

@@ -39,16 +39,22 @@ def _table(data: object, path: Path) -> dict[str, dict[str, str]]:
     return out
 
 
-def load_mapping(path: str | Path) -> tuple[dict[str, dict[str, str]], Path | None, Path | None]:
-    """Read a mapping; return (mapping, plant FMU, controller FMU) (FMUs only from an SSP)."""
+def load_mapping(
+    path: str | Path, extract_to: Path | None = None
+) -> tuple[dict[str, dict[str, str]], Path | None, Path | None]:
+    """Read a mapping; return (mapping, plant FMU, controller FMU).
+
+    FMUs come only from an SSP, extracted into `extract_to` (without it, the SSP's connections are read and
+    no FMU is returned)."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"mapping file not found: {path}")
     if path.suffix.lower() == ".ssp":
         from harness.cosim.ssp import plant_mapping, read_system_ssp
 
-        plant, controller, connections = read_system_ssp(path)
-        return {"plant": plant_mapping(connections), "controller": {}}, plant, controller
+        plant, controller, connections = read_system_ssp(path, extract_to)
+        mapping = {"plant": plant_mapping(connections), "controller": {}}
+        return (mapping, plant, controller) if extract_to else (mapping, None, None)
     try:
         data = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:

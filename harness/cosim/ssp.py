@@ -14,9 +14,13 @@ loop signals that harness.cosim.interface derives from the FMUs' io tables.
 
 from __future__ import annotations
 
+import shutil
+import tempfile
 import zipfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from xml.etree import ElementTree as ET
 
 from fmpy import read_model_description
@@ -25,6 +29,12 @@ from harness.cosim.interface import PWM_SIGNALS, STATE_SIGNALS
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+# OMSimulator takes a system's type (here its fixed-step master) only from its own annotation on ssd:System
+# and fails to load a system without one; other tools ignore annotations of types they do not know.
+# Element and attribute names as OMSimulator writes them in its exported SSDs.
+OMS_NS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+OMS_ANNOTATION_TYPE = "org.openmodelica"
+STEP_SIZE_S = 0.001  # the loop's 1 ms tick (DESIGN.md)
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 
 PLANT = "plant"
@@ -87,6 +97,7 @@ def system_structure_xml(
     tables = _check_connections(fmus, connections)
     ET.register_namespace("ssd", SSD_NS)
     ET.register_namespace("ssc", SSC_NS)
+    ET.register_namespace("oms", OMS_NS)
     root = ET.Element(f"{{{SSD_NS}}}SystemStructureDescription", version="1.0", name="CrazyflieSystem")
     system = ET.SubElement(root, f"{{{SSD_NS}}}System", name="CrazyflieSystem")
     elements = ET.SubElement(system, f"{{{SSD_NS}}}Elements")
@@ -114,6 +125,19 @@ def system_structure_xml(
             endElement=c.end_element,
             endConnector=c.end_connector,
         )
+    annotations = ET.SubElement(system, f"{{{SSD_NS}}}Annotations")
+    annotation = ET.SubElement(annotations, f"{{{SSC_NS}}}Annotation", type=OMS_ANNOTATION_TYPE)
+    info = ET.SubElement(
+        ET.SubElement(annotation, f"{{{OMS_NS}}}Annotations"), f"{{{OMS_NS}}}SimulationInformation"
+    )
+    ET.SubElement(
+        info,
+        f"{{{OMS_NS}}}FixedStepMaster",
+        description="oms-ma",
+        stepSize=repr(STEP_SIZE_S),
+        absoluteTolerance="0.0001",
+        relativeTolerance="0.0001",
+    )
     ET.SubElement(root, f"{{{SSD_NS}}}DefaultExperiment", startTime="0.0", stopTime=repr(float(stop_time)))
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
@@ -140,10 +164,12 @@ def write_system_ssp(
         raise ValueError(f"both FMUs are named {plant_fmu.name}; the SSP needs distinct resource names")
     ssd = system_structure_xml(plant_fmu, controller_fmu, connections or default_connections(), stop_time)
     dest.parent.mkdir(parents=True, exist_ok=True)
-    with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zf:
+    tmp = dest.with_name(f".{dest.name}.tmp")  # renamed when complete: a failed write keeps the old file
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("SystemStructure.ssd", ssd)
         for fmu in (plant_fmu, controller_fmu):
             zf.write(fmu, f"resources/{fmu.name}")
+    tmp.replace(dest)
     return dest
 
 
@@ -151,20 +177,21 @@ def _q(tag: str, ns: str = SSD_NS) -> str:
     return f"{{{ns}}}{tag}"
 
 
-def read_system_ssp(
-    path: Path | str, extract_to: Path | str | None = None
-) -> tuple[Path, Path, list[Connection]]:
-    """Read an SSP written by `write_system_ssp` (or any flat two-component SSP 1.0 system).
+def _member_path(archive: Path, out: Path, source: str) -> Path:
+    """Where member `source` goes under `out`; refuse a name that would land anywhere else."""
+    parts = PurePosixPath(source).parts
+    if not parts or source.startswith("/") or "\\" in source or ".." in parts or ":" in parts[0]:
+        raise ValueError(f"{archive}: component source {source!r} points outside the archive's folder")
+    target = out.joinpath(*parts).resolve()
+    if not target.is_relative_to(out.resolve()):
+        raise ValueError(f"{archive}: component source {source!r} points outside the archive's folder")
+    return target
 
-    Returns (plant_fmu_path, controller_fmu_path, connections). The FMUs are extracted next to the SSP
-    into `<name>.ssp.d/` unless `extract_to` names another directory. The component named "plant" is the
-    plant, "controller" the controller; with other names, the component whose inputs are the PWM
-    connections' end is the plant.
-    """
-    path = Path(path)
+
+def _read_structure(path: Path, extract_to: Path | None) -> tuple[dict[str, Path], list[Connection]]:
+    """Components (name -> extracted FMU, or the member name when not extracting) and connections."""
     if not path.is_file():
         raise ValueError(f"SSP file not found: {path}")
-    out = Path(extract_to) if extract_to else path.with_name(path.name + ".d")
     try:
         zf = zipfile.ZipFile(path)
     except zipfile.BadZipFile as exc:
@@ -176,15 +203,21 @@ def read_system_ssp(
         system = root.find(_q("System"))
         if system is None:
             raise ValueError(f"{path}: SystemStructure.ssd has no System element")
-        components = {}
+        components: dict[str, Path] = {}
         for comp in system.iter(_q("Component")):
             source = comp.get("source", "")
             if comp.get("type", FMU_TYPE) != FMU_TYPE or not source.endswith(".fmu"):
                 raise ValueError(f"{path}: component {comp.get('name')!r} is not an FMU")
+            target = _member_path(path, extract_to or Path("."), source)
             if source not in zf.namelist():
                 raise ValueError(f"{path}: component source {source} is missing from the archive")
-            zf.extract(source, out)
-            components[comp.get("name")] = out / source
+            if extract_to is None:
+                components[comp.get("name")] = Path(source)
+                continue
+            target.parent.mkdir(parents=True, exist_ok=True)
+            with zf.open(source) as src, target.open("wb") as dst:
+                shutil.copyfileobj(src, dst)
+            components[comp.get("name")] = target
         connections = [
             Connection(
                 c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector")
@@ -193,14 +226,35 @@ def read_system_ssp(
         ]
     if len(components) != 2:
         raise ValueError(f"{path}: expected 2 FMU components, found {len(components)}")
+    return components, connections
+
+
+def _roles(path: Path, components: dict[str, Path], connections: list[Connection]) -> tuple[str, str]:
+    """(plant component, controller component): by name, else the end of the PWM connections."""
     if PLANT in components and CONTROLLER in components:
-        plant_name, ctrl_name = PLANT, CONTROLLER
-    else:
-        ends = {c.end_element for c in connections if c.start_connector in PWM_SIGNALS}
-        if len(ends) != 1:
-            raise ValueError(f"{path}: cannot tell which component is the plant")
-        plant_name = ends.pop()
-        ctrl_name = next(n for n in components if n != plant_name)
+        return PLANT, CONTROLLER
+    ends = {c.end_element for c in connections if c.start_connector in PWM_SIGNALS}
+    if len(ends) != 1:
+        raise ValueError(f"{path}: cannot tell which component is the plant")
+    plant_name = ends.pop()
+    return plant_name, next(n for n in components if n != plant_name)
+
+
+def read_system_ssp(
+    path: Path | str, extract_to: Path | str | None = None
+) -> tuple[Path, Path, list[Connection]]:
+    """Read an SSP written by `write_system_ssp` (or any flat two-component SSP 1.0 system).
+
+    Returns (plant_fmu, controller_fmu, connections), the connections with the components renamed to
+    "plant" and "controller". With `extract_to`, the two FMUs are extracted there and the paths point at
+    them, always inside `extract_to` (a member whose name leads elsewhere is refused); without it nothing
+    is extracted and the paths are the members' names in the archive (see `extracted_system` for a
+    private folder that is removed afterwards). The component named "plant" is the plant, "controller"
+    the controller; with other names, the component whose inputs are the PWM connections' end is the plant.
+    """
+    path = Path(path)
+    components, connections = _read_structure(path, Path(extract_to) if extract_to else None)
+    plant_name, ctrl_name = _roles(path, components, connections)
     renamed = [
         Connection(
             PLANT if c.start_element == plant_name else CONTROLLER,
@@ -211,6 +265,13 @@ def read_system_ssp(
         for c in connections
     ]
     return components[plant_name], components[ctrl_name], renamed
+
+
+@contextmanager
+def extracted_system(path: Path | str) -> Iterator[tuple[Path, Path, list[Connection]]]:
+    """`read_system_ssp` into a private temporary folder that is removed when the block ends."""
+    with tempfile.TemporaryDirectory(prefix="cfsim-ssp-") as tmp:
+        yield read_system_ssp(path, extract_to=tmp)
 
 
 def plant_mapping(connections: list[Connection]) -> dict[str, str]:
