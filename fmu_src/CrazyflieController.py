@@ -25,6 +25,7 @@ class CrazyflieController(glue.Slave):
         "Simulink controller (seed-simulink, not the firmware)"
     )
     MODEL_PACKAGE = "crazyflie_twin"
+    SELECTORS = ("release", "propellers")
     UNITS: dict[str, str] = glue.units_of(SIGNALS, PARAM_UNITS)
 
     def __init__(self, **kwargs: Any) -> None:
@@ -61,8 +62,11 @@ class CrazyflieController(glue.Slave):
         )
 
     def _effective(self, name: str) -> float:
-        if name in self._explicit:
-            return self._explicit[name]
+        if self._initialised and not self._failed:
+            return self._twin.params[name]
+        explicit = self.explicit_preview()
+        if name in explicit:
+            return explicit[name]
         try:
             return parameter_defaults(self.release)[name]
         except ValueError:
@@ -79,9 +83,10 @@ class CrazyflieController(glue.Slave):
         self.remember(name, float(value), PARAMETERS[name].default)
 
     def configure(self) -> None:
+        explicit = {name: float(v) for name, v in self.explicit_values().items()}
         get_profile(self.release)
         check_propellers(self.propellers)
-        twin = Stabilizer(self.release, self.propellers, dict(self._explicit))
+        twin = Stabilizer(self.release, self.propellers, explicit)
         for name in INPUT_NAMES:
             setattr(twin, name, getattr(self._twin, name))
         self._twin = twin

@@ -21,6 +21,7 @@ class CrazyfliePlant(glue.Slave):
 
     DESCRIPTION = "Crazyflie 2.1 plant: 6-DOF rigid body, rotors, battery, floor"
     MODEL_PACKAGE = "crazyflie_plant"
+    SELECTORS = ("preset",)
     UNITS: dict[str, str] = glue.units_of(SIGNALS, PARAM_UNITS)
 
     def __init__(self, **kwargs: Any) -> None:
@@ -51,9 +52,12 @@ class CrazyfliePlant(glue.Slave):
         return lambda v: self._pwm.__setitem__(i, v)
 
     def _effective(self, name: str) -> Any:
-        """The value a parameter will have: set explicitly, else the selected preset's."""
-        if name in self._explicit:
-            return self._explicit[name]
+        """After initialisation the model's value; before, set explicitly, else the selected preset's."""
+        if self._initialised and not self._failed:
+            return getattr(self._plant.params, name)
+        explicit = self.explicit_preview()
+        if name in explicit:
+            return explicit[name]
         return getattr(PRESETS.get(self.preset, PRESETS["best"]), name)
 
     def _set_param(self, name: str, value: Any) -> None:
@@ -66,7 +70,8 @@ class CrazyfliePlant(glue.Slave):
 
     def configure(self) -> None:
         overrides = {
-            name: (float(v) if FIELD_TYPES[name] is float else v) for name, v in self._explicit.items()
+            name: (float(v) if FIELD_TYPES[name] is float else v)
+            for name, v in self.explicit_values().items()
         }
         self._plant = Plant(params_for_preset(self.preset, **overrides))
 

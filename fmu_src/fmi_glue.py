@@ -6,7 +6,8 @@ supplies tables and a few hooks: ``configure`` (exitInitializationMode), ``step`
 
 - the failure latch: an error is logged and every later doStep refused (what fmi2Error means to a master);
 - the fixed-parameter latch after initialisation;
-- the start-value rule (a value equal to the declared start selects nothing);
+- the start-value rule (a value equal to the declared start selects nothing), and the String parameter
+  ``overrides`` that is exempt from it (``parse_overrides``);
 - the doStep guards (before initialisation, h < 0, non-finite t or h, latched failure, exceptions);
 - the FMU state: a versioned JSON format with exact float bits, never pickle (see ``encode_state``);
 - registering variables from a model package's io.py ``SIGNALS`` table.
@@ -34,6 +35,11 @@ from pythonfmu.enums import Fmi2Status
 KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 STATE_VERSION = 1
+OVERRIDES = "overrides"
+OVERRIDES_DOC = (
+    "name=value;... applied after the preset or release, also when a value equals its declared start "
+    "(the single parameters equal to their start select nothing, for tools that write every start back)"
+)
 
 
 def same_as_start(value: Any, start: Any) -> bool:
@@ -56,6 +62,7 @@ class Slave(Fmi2Slave):
 
     DESCRIPTION = ""
     MODEL_PACKAGE = ""  # whose classes a restored FMU state may contain (state format below)
+    SELECTORS: tuple[str, ...] = ()  # String parameters (attributes of the same name) that choose defaults
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -64,6 +71,8 @@ class Slave(Fmi2Slave):
         self.description = self.DESCRIPTION
         self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.001)
         self._explicit: dict[str, Any] = {}
+        self._overrides = ""
+        self._param_kinds: dict[str, str] = {}
         self._failed = False
         self._failure = ""
         self._initialised = False
@@ -118,7 +127,9 @@ class Slave(Fmi2Slave):
         self.add_signals(signals, get, put, variability)
 
     def add_parameters(self, kinds: dict[str, str], docs: dict[str, str], variability: str) -> None:
-        """Register parameters (name -> FMI type), read through _effective and written through _set_param."""
+        """Register parameters (name -> FMI type), read through _effective and written through _set_param,
+        and after them the String parameter ``overrides`` that can set any of them and the SELECTORS."""
+        self._param_kinds.update(kinds)
         for name, kind in kinds.items():
             self.add(
                 name,
@@ -129,6 +140,34 @@ class Slave(Fmi2Slave):
                 getter=lambda name=name, cast=_CASTS[kind]: cast(self._effective(name)),
                 setter=lambda v, name=name: self._set_param(name, v),
             )
+        self.add(
+            OVERRIDES,
+            "parameter",
+            "String",
+            OVERRIDES_DOC,
+            variability="fixed",
+            getter=lambda: self._overrides,
+            setter=lambda v: self.refused_after_init(OVERRIDES) or setattr(self, "_overrides", str(v)),
+        )
+
+    def explicit_values(self) -> dict[str, Any]:
+        """The values to apply after the preset/release: the single ones, then those of ``overrides``.
+
+        A selector named in ``overrides`` is applied here, to its attribute; ValueError names a bad item."""
+        kinds = {**self._param_kinds, **{name: "String" for name in self.SELECTORS}}
+        values = parse_overrides(self._overrides, kinds)
+        for name in self.SELECTORS:
+            if name in values:
+                setattr(self, name, values.pop(name))
+        return {**self._explicit, **values}
+
+    def explicit_preview(self) -> dict[str, Any]:
+        """explicit_values without its side effects, and empty of ``overrides`` while that is malformed."""
+        try:
+            values = parse_overrides(self._overrides, self._param_kinds)
+        except ValueError:
+            values = {}
+        return {**self._explicit, **values}
 
     def _effective(self, name: str) -> Any:
         """The value parameter `name` has (or will have after initialisation)."""
@@ -213,6 +252,7 @@ class Slave(Fmi2Slave):
     def _get_fmu_state(self) -> dict[str, Any]:
         return {
             "explicit": dict(self._explicit),
+            "overrides": self._overrides,
             "failed": self._failed,
             "failure": self._failure,
             "initialised": self._initialised,
@@ -231,6 +271,7 @@ class Slave(Fmi2Slave):
             self._fail(f"FMU state not restored: {err}")
             return
         self._explicit = dict(state["explicit"])
+        self._overrides = state.get("overrides", "")
         self._failed = state["failed"]
         self._failure = state["failure"]
         self._initialised = state["initialised"]
@@ -251,6 +292,39 @@ class Slave(Fmi2Slave):
             return decode_state(state, cls.__name__, _model_classes(cls))
         except Exception as err:  # noqa: BLE001 - see above: refuse, never raise
             return {"refused": str(err) or type(err).__name__}
+
+
+def parse_overrides(text: str, kinds: dict[str, str]) -> dict[str, Any]:
+    """The name -> value pairs of an ``overrides`` string; ValueError naming the first bad item.
+
+    Items are separated by ";", each is name=value; a Real is any Python float literal (repr round-trips
+    exactly), an Integer a decimal integer, a Boolean true/false/1/0, a String the text as it is."""
+    out: dict[str, Any] = {}
+    for item in (part.strip() for part in text.split(";")):
+        if not item:
+            continue
+        name, sep, raw = (x.strip() for x in item.partition("="))
+        if not sep or not name:
+            raise ValueError(f"overrides item {item!r} is not name=value")
+        kind = kinds.get(name)
+        if kind is None:
+            raise ValueError(f"overrides: no parameter named {name!r}")
+        if name in out:
+            raise ValueError(f"overrides: {name!r} is given twice")
+        try:
+            if kind == "Real":
+                out[name] = float(raw)
+            elif kind == "Integer":
+                out[name] = int(raw)
+            elif kind == "Boolean":
+                if raw.lower() not in ("true", "false", "1", "0"):
+                    raise ValueError
+                out[name] = raw.lower() in ("true", "1")
+            else:
+                out[name] = raw
+        except ValueError:
+            raise ValueError(f"overrides: {name}={raw!r} is not a valid {kind} value") from None
+    return out
 
 
 class AttributeAccess:

@@ -112,6 +112,40 @@ def _route_log(env, instance_name, status, category, message) -> None:
 _LOGGER = fmi2CallbackLoggerTYPE(_route_log)
 
 
+OVERRIDES = "overrides"
+
+
+def format_overrides(params: dict[str, Any]) -> str:
+    """The `overrides` string of typed parameter values (name=value;..., floats by repr: exact)."""
+    items = []
+    for name, value in params.items():
+        text = ("true" if value else "false") if isinstance(value, bool) else repr(value)
+        if isinstance(value, str):
+            text = value
+            if ";" in value or "=" in value:
+                raise InterfaceError(f"parameter {name}: a value for `overrides` cannot hold ';' or '='")
+        items.append(f"{name}={text}")
+    return ";".join(items)
+
+
+def with_overrides(info: FmuInfo, params: dict[str, Any]) -> dict[str, Any]:
+    """params, plus (for an FMU with a String parameter `overrides`, like ours) all of them in `overrides`.
+
+    Our FMUs treat a single parameter equal to its declared start as not set, so that tools writing every
+    start value back keep the chosen preset or release; `overrides` is applied after the preset or release
+    whatever its values, so the user's values always apply. Other FMUs get the single parameters only."""
+    var = info.variables.get(OVERRIDES)
+    if var is None or var.type != "String" or var.causality != "parameter" or not params:
+        return params
+    if OVERRIDES in params:
+        if len(params) > 1:
+            raise InterfaceError(
+                f"{info.role} FMU {info.path.name}: give either '{OVERRIDES}' or single parameters, not both"
+            )
+        return params
+    return {**params, OVERRIDES: format_overrides(params)}
+
+
 class _Slave:
     """One instantiated FMU with cached raw FMI functions and a tail of its log messages."""
 
@@ -180,7 +214,8 @@ class _Slave:
             self.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)
             # Strings first: a preset or release selects defaults that the single parameters then override.
             for name, value in sorted(
-                params.items(), key=lambda kv: self.info.variables[kv[0]].type != "String"
+                with_overrides(self.info, params).items(),
+                key=lambda kv: self.info.variables[kv[0]].type != "String",
             ):
                 var = self.info.variables[name]
                 setter = {
@@ -322,7 +357,9 @@ class Master:
 
     @staticmethod
     def _check_params(info: FmuInfo, params: dict[str, Any]) -> dict[str, Any]:
-        return {name: coerce_value(info, check_parameter(info, name), v) for name, v in params.items()}
+        checked = {name: coerce_value(info, check_parameter(info, name), v) for name, v in params.items()}
+        with_overrides(info, checked)  # refuses here, before any FMU is loaded, what it cannot pass on
+        return checked
 
     def _resolve_record(self, names: list[str]) -> list[tuple[str, str, Variable | None]]:
         """Each recorded column -> (column, source, variable); source: 'setpoint', 'plant', 'controller'."""
