@@ -46,7 +46,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     with interrupt.stop_requests():
         result = _fly(args, plant_params, ctrl_params)
     written = result.meta.get("output", args.out)
-    print(f"wrote {written} ({len(result.data)} samples, {result.wall_s:.1f} s wall)")
+    kind = "" if result.ok else "partial output "
+    print(f"wrote {kind}{written} ({len(result.data)} samples, {result.wall_s:.1f} s wall)")
     if result.status == "interrupted":
         print(f"cfsim: run {result.message}", file=sys.stderr)
         return interrupt.EXIT_STATUS
