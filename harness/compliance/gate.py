@@ -159,7 +159,7 @@ def write_report(path: Path, plant: Path, controller: Path, results, figures) ->
         lines += [f"## {group}", "", "| result | check | evidence |", "|---|---|---|"]
         for r in items:
             evidence = "<br>".join(d.replace("|", "\\|").replace("\n", " ") for d in r.details)
-            lines.append(f"| {'PASS' if r.passed else 'FAIL'} | {r.name.replace('|', '/')} | {evidence} |")
+            lines.append(f"| {r.verdict} | {r.name.replace('|', '/')} | {evidence} |")
         lines.append("")
     if "libcosim_vs_master" in figures:
         lines += [
@@ -195,8 +195,10 @@ def main(args: argparse.Namespace) -> int:
         where = f"; report: {args.report}"
     except OSError as exc:
         where = f"; report not written: {exc}"
+    na = sum(not r.applicable for _, r in results)
+    counted = len(results) - na
     print(
-        f"cfsim check: {len(results) - len(failed)}/{len(results)} checks passed in "
-        f"{time.perf_counter() - t0:.0f} s{where}"
+        f"cfsim check: {counted - len(failed)}/{counted} checks passed"
+        f"{f' ({na} not applicable)' if na else ''} in {time.perf_counter() - t0:.0f} s{where}"
     )
     return 1 if failed else 0

@@ -26,6 +26,7 @@ from harness.resources import fixture_source
 
 HOST_SRC = fixture_source("c_host") / "fmi2_host.c"
 STEPS = 1000
+HOST_TIMEOUT_S = 120.0
 
 
 def libpython() -> Path | None:
@@ -67,7 +68,11 @@ def _run(exe: Path, fmu_dir: str, md, extra_env: dict[str, str]) -> subprocess.C
     pwm = [str(v.valueReference) for v in md.modelVariables if v.name == "m1" and v.causality == "output"]
     env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), **extra_env}
     cmd = [str(exe), fmu_dir, md.coSimulation.modelIdentifier, md.guid, str(STEPS), *pwm]
-    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
+    try:
+        return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=HOST_TIMEOUT_S)
+    except subprocess.TimeoutExpired as exc:  # a hung host is a finding, not a traceback of the gate
+        out = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else (exc.stdout or "")
+        return subprocess.CompletedProcess(cmd, -1, out + f"\ntimed out after {HOST_TIMEOUT_S:.0f} s", "")
 
 
 def host_checks(fmus: list[Path]) -> list[CheckResult]:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 import tempfile
@@ -47,6 +48,10 @@ class Outcome:
     messages: list[str]
     fate: str  # "returned", "crashed (signal N)", "hung", "python error"
     note: str = ""
+    expect: str = ""  # regular expression one of the log messages must match: the reason, not any text
+
+    def reason_given(self) -> bool:
+        return any(re.search(self.expect, m, re.IGNORECASE) for m in self.messages)
 
     @property
     def status_name(self) -> str:
@@ -56,7 +61,7 @@ class Outcome:
         if self.fate != "returned" or self.status is None:
             return False
         allowed = (2, 3, 4) if self.call.startswith("fmi2DoStep") else (3, 4)
-        return self.status in allowed and bool(self.messages)
+        return self.status in allowed and bool(self.messages) and self.reason_given()
 
 
 # ---------------------------------------------------------------- child side
@@ -65,7 +70,7 @@ class Outcome:
 class _Host:
     """One instance with a logger that keeps every message (a host's view of the FMU)."""
 
-    def __init__(self, fmu: Path) -> None:
+    def __init__(self, fmu: Path, unzip_dir: str) -> None:
         from fmpy import calloc, extract, free, read_model_description
         from fmpy.fmi2 import (
             FMU2Slave,
@@ -78,7 +83,7 @@ class _Host:
         self.md = read_model_description(str(fmu), validate=False)
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.messages: list[str] = []
-        self.dir = extract(str(fmu), unzipdir=tempfile.mkdtemp(prefix="cfsim_misuse_"))
+        self.dir = extract(str(fmu), unzipdir=unzip_dir)
         self.slave = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=self.dir,
@@ -141,8 +146,12 @@ def _real_input(md) -> str | None:
     return names[0] if names else None
 
 
-def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] | str]:
-    """case -> (description, runner) if it applies to this FMU, else the reason it does not."""
+Runner = Callable[[_Host], tuple[str, int]]
+
+
+def _case_table(md) -> dict[str, tuple[str, Runner, str] | str]:
+    """case -> (description, runner, what the refusal's message must match) if it applies to this FMU,
+    else the reason it does not."""
     names = {v.name: v for v in md.modelVariables}
     cases: dict = {}
 
@@ -154,6 +163,7 @@ def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] 
     cases["doStep before exitInitializationMode"] = (
         "instantiate, setup, enterInit, then doStep",
         before_init,
+        r"init",  # exitInitializationMode, initialisation, phase init: the state it is in
     )
 
     def unknown_get(h: _Host):
@@ -164,8 +174,8 @@ def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] 
         h.setup(), h.init()
         return "fmi2SetReal", h.call(lambda: h.slave.setReal([UNKNOWN_VR], [1.0]))
 
-    cases[f"getReal of unknown value reference {UNKNOWN_VR}"] = ("after init", unknown_get)
-    cases[f"setReal of unknown value reference {UNKNOWN_VR}"] = ("after init", unknown_set)
+    cases[f"getReal of unknown value reference {UNKNOWN_VR}"] = ("after init", unknown_get, str(UNKNOWN_VR))
+    cases[f"setReal of unknown value reference {UNKNOWN_VR}"] = ("after init", unknown_set, str(UNKNOWN_VR))
 
     fixed = _first_param(md, ("Real",)) or _first_param(md, ("Integer",)) or _first_param(md, ("String",))
     if fixed:
@@ -178,7 +188,11 @@ def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] 
             new = float(v.start or 0.0) * 1.5 + 1.0
             return f"fmi2Set{v.type}", h.set_value(fixed, int(new) if v.type == "Integer" else new)
 
-        cases[f"set fixed parameter '{fixed}' after initialisation"] = ("after exitInit", fixed_after)
+        cases[f"set fixed parameter '{fixed}' after initialisation"] = (
+            "after exitInit",
+            fixed_after,
+            r"fixed parameter.*after initiali[sz]ation",
+        )
     else:
         cases["set fixed parameter after initialisation"] = "no fixed parameter"
 
@@ -186,7 +200,7 @@ def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] 
         h.setup(), h.init()
         return "fmi2DoStep", h.step(0.0, -1e-3)
 
-    cases["doStep with step size -1 ms"] = ("after init", negative_step)
+    cases["doStep with step size -1 ms"] = ("after init", negative_step, r"step size")
 
     rin = _real_input(md)
     for label, bad in (("NaN", math.nan), ("+inf", math.inf), ("-inf", -math.inf)):
@@ -199,7 +213,7 @@ def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] 
                     return "fmi2SetReal", status
                 return "fmi2DoStep", h.step()
 
-            cases[f"{label} on Real input '{rin}'"] = ("set, then doStep", bad_input)
+            cases[f"{label} on Real input '{rin}'"] = ("set, then doStep", bad_input, r"not finite")
         else:
             param = _first_param(md)
             if param is None:
@@ -213,7 +227,11 @@ def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] 
                     return "fmi2SetReal", status
                 return "fmi2ExitInitializationMode", h.init()
 
-            cases[f"{label} on Real parameter '{param}' (no Real inputs)"] = ("set before init", bad_param)
+            cases[f"{label} on Real parameter '{param}' (no Real inputs)"] = (
+                "set before init",
+                bad_param,
+                r"finite",
+            )
 
     if "mass" in names:
 
@@ -224,7 +242,7 @@ def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] 
                 return "fmi2SetReal", status
             return "fmi2ExitInitializationMode", h.init()
 
-        cases["negative mass"] = ("set before init", negative_mass)
+        cases["negative mass"] = ("set before init", negative_mass, r"mass .*(> 0|positive)")
     else:
         cases["negative mass"] = "no parameter named 'mass'"
 
@@ -245,7 +263,11 @@ def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] 
             return "fmi2ExitInitializationMode", h.init()
 
         how = "ixy = 2 max(ixx, iyy)" if "ixy" in inertia else "ixx < 0"
-        cases[f"inertia not positive definite ({how})"] = ("set before init", not_pd)
+        cases[f"inertia not positive definite ({how})"] = (
+            "set before init",
+            not_pd,
+            r"inertia .*not positive definite",
+        )
     else:
         cases["inertia not positive definite"] = "no inertia parameters ixx, iyy"
 
@@ -259,15 +281,21 @@ def _case_table(md) -> dict[str, tuple[str, Callable[[_Host], tuple[str, int]]] 
                     return "fmi2SetString", status
                 return "fmi2ExitInitializationMode", h.init()
 
-            cases[f"unknown {pname} string 'no-such-{pname}'"] = ("set before init", unknown_string)
+            cases[f"unknown {pname} string 'no-such-{pname}'"] = (
+                "set before init",
+                unknown_string,
+                rf"unknown .*{pname} 'no-such-{pname}'",
+            )
     if not any(p in names for p in ("release", "preset")):
         cases["unknown release string"] = "no String parameter 'release' or 'preset'"
     return cases
 
 
-def _child(fmu: str, case: str) -> None:
-    host = _Host(Path(fmu))
-    _, runner = _case_table(host.md)[case]
+def _child(fmu: str, case: str, unzip_dir: str) -> None:
+    # unzip_dir belongs to the parent, which removes it after this process ended: the FMU's library stays
+    # loaded until the very end of the process
+    host = _Host(Path(fmu), unzip_dir)
+    _, runner, _ = _case_table(host.md)[case]
     call, status = runner(host)
     if call != "fmi2DoStep" and status < 2:
         call = f"fmi2DoStep (after {call} returned {STATUS[status]})"
@@ -285,20 +313,25 @@ def _child(fmu: str, case: str) -> None:
 # ---------------------------------------------------------------- parent side
 
 
-def _run_case(fmu: Path, case: str, timeout: float) -> Outcome:
-    cmd = [sys.executable, "-m", "harness.compliance.misuse", str(fmu), case]
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        return Outcome(case, "?", None, [], "hung", f"no answer within {timeout:.0f} s")
+def _run_case(fmu: Path, case: str, expect: str, timeout: float) -> Outcome:
+    with tempfile.TemporaryDirectory(prefix="cfsim_misuse_") as unzip_dir:
+        cmd = [sys.executable, "-m", "harness.compliance.misuse", str(fmu), case, unzip_dir]
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc = None
+    if proc is None:
+        return Outcome(case, "?", None, [], "hung", f"no answer within {timeout:.0f} s", expect)
     if proc.returncode < 0:
-        return Outcome(case, "?", None, [], f"crashed (signal {-proc.returncode})", proc.stderr[-300:])
+        return Outcome(
+            case, "?", None, [], f"crashed (signal {-proc.returncode})", proc.stderr[-300:], expect
+        )
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
     if proc.returncode != 0 or not lines:
         tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        return Outcome(case, "?", None, [], "python error", tail)
+        return Outcome(case, "?", None, [], "python error", tail, expect)
     data = json.loads(lines[-1])
-    return Outcome(case, data["call"], data["status"], data["messages"], "returned", data["note"])
+    return Outcome(case, data["call"], data["status"], data["messages"], "returned", data["note"], expect)
 
 
 def misuse_outcomes(fmu: Path | str, timeout: float = CASE_TIMEOUT_S) -> tuple[list[Outcome], dict[str, str]]:
@@ -307,10 +340,10 @@ def misuse_outcomes(fmu: Path | str, timeout: float = CASE_TIMEOUT_S) -> tuple[l
 
     fmu = Path(fmu).resolve()
     table = _case_table(read_model_description(str(fmu), validate=False))
-    applicable = [c for c, v in table.items() if not isinstance(v, str)]
+    applicable = {c: v[2] for c, v in table.items() if not isinstance(v, str)}
     skipped = {c: v for c, v in table.items() if isinstance(v, str)}
     with ThreadPoolExecutor(max_workers=2) as pool:
-        outcomes = list(pool.map(lambda c: _run_case(fmu, c, timeout), applicable))
+        outcomes = list(pool.map(lambda c: _run_case(fmu, c, applicable[c], timeout), applicable))
     return outcomes, skipped
 
 
@@ -326,11 +359,15 @@ def misuse_checks(fmu: Path | str) -> list[CheckResult]:
             detail = f"{o.fate}: {o.note}"
         if o.note and o.fate == "returned":
             detail += f"; {o.note}"
+        if o.fate == "returned" and o.messages and not o.reason_given():
+            detail += f"; no log message gives the reason (expected /{o.expect}/)"
         results.append(CheckResult(f"{name}: misuse: {o.case}", o.refused(), [detail]))
     for case, why in skipped.items():
-        results.append(CheckResult(f"{name}: misuse: {case} (not applicable: {why})", True, []))
+        results.append(
+            CheckResult(f"{name}: misuse: {case}", True, [f"not applicable: {why}"], applicable=False)
+        )
     return results
 
 
 if __name__ == "__main__":
-    _child(sys.argv[1], sys.argv[2])
+    _child(sys.argv[1], sys.argv[2], sys.argv[3])

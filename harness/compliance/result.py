@@ -12,6 +12,11 @@ class CheckResult:
     name: str
     passed: bool
     details: list[str] = field(default_factory=list)
+    applicable: bool = True  # False: the check does not apply to this FMU; reported as N/A, never PASS
+
+    @property
+    def verdict(self) -> str:
+        return "N/A" if not self.applicable else ("PASS" if self.passed else "FAIL")
 
     def line(self) -> str:
-        return f"[{'PASS' if self.passed else 'FAIL'}] {self.name}"
+        return f"[{self.verdict}] {self.name}"
