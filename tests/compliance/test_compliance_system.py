@@ -101,3 +101,18 @@ def test_renamed_plant_flies_through_its_ssp_in_libcosim(fmus, tmp_path):
     ssp = write_system_ssp(fmus["renamed"], fmus["controller"], tmp_path / "r.ssp", connections=conns)
     run = run_libcosim_ssp(ssp, 4.0)
     assert run["z"][-1] == pytest.approx(0.5, abs=0.02)
+
+
+def test_hover_check_refuses_a_hover_5_cm_off_and_accepts_one_within_2_cm():
+    # 2 cm is the scale of the paper's position RMSE (Table 3); a hover 5 cm off is not a hover at 0.5 m
+    import numpy as np
+
+    from harness.compliance.system import _hover
+
+    def run(x, y, z):
+        return {"time": np.array([10.0]), "x": np.array([x]), "y": np.array([y]), "z": np.array([z])}
+
+    assert _hover(run(0.0, 0.0, 0.51), "t").passed
+    assert _hover(run(0.015, -0.015, 0.485), "t").passed
+    for off in ((0.05, 0.0, 0.5), (0.0, -0.05, 0.5), (0.0, 0.0, 0.45), (0.0, 0.0, 0.55)):
+        assert not _hover(run(*off), "t").passed, off
