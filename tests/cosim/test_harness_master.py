@@ -136,6 +136,16 @@ def test_integer_pwm_feeds_a_real_input_through_a_mapping_exactly(probes):
     assert list(res["y"]) == [0.0] + [float(t) for t in range(20)]
 
 
+def test_real_pwm_feeds_an_integer_input_rounded_half_away_from_zero(probes):
+    plant, ctrl = probes
+    master = Master(plant, ctrl, mapping={"controller": {"m1": "m1_half"}})
+    res = master.run(_schedule(), 20, record_interval_ms=1, progress=False)
+    assert res.ok, res.message
+    # the controller shows t_ms + 0.5 (t the plant time it read, ms); rounded half away from zero that is
+    # t_ms + 1 (truncation would give t_ms); it reaches the plant's m1 one tick later as always
+    assert list(res["y"]) == [0.0] + [float(t + 1) for t in range(20)]
+
+
 def test_fmu_without_a_binary_for_this_platform_stops_with_a_message(probes, tmp_path):
     import zipfile
 
