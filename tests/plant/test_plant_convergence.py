@@ -108,7 +108,7 @@ def test_ten_second_manoeuvre_agrees_with_solve_ivp_and_converges_at_fourth_orde
         errors[dt_max] = np.abs(result[:3] - reference[:3]).max()
     # the manoeuvre goes somewhere (metres, tens of degrees), so the agreement means something
     assert np.abs(reference[:3] - [0.0, 0.0, Z0]).max() > 0.5
-    assert errors[1e-3] < 1e-6
+    assert errors[1e-3] < 3e-7  # measured 1.30e-7 m
     order_1 = math.log2(errors[4e-3] / errors[2e-3])
     order_2 = math.log2(errors[2e-3] / errors[1e-3])
     print(f"errors {errors}, observed orders {order_1:.2f} {order_2:.2f}, reference {reference}")

@@ -112,8 +112,9 @@ def test_torque_free_spin_conserves_world_momentum_and_energy():
             worst_l = max(worst_l, np.linalg.norm(l1 - l0) / np.linalg.norm(l0))
             worst_e = max(worst_e, abs(e1 - e0) / e0)
             worst_norm = max(worst_norm, abs(norm - 1.0))
-    assert worst_l < 1e-6
-    assert worst_e < 1e-6
+    # measured: momentum 5.0e-12, energy 2.1e-13 (RK4 at 1 ms over 10 s, renormalised quaternion)
+    assert worst_l < 5e-11
+    assert worst_e < 5e-12
     assert worst_norm < 1e-12
     # the spin really tumbles the body (rates change), so the test is not trivially satisfied
     assert np.linalg.norm(np.array([plant.p, plant.q, plant.r]) - w0) > 0.1
