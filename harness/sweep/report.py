@@ -7,7 +7,8 @@
   not complete first, then the highest values of the metric) with the parameter values that produced them.
 
 Higher is worse for every metric of harness.validation.flightmetrics (times, overshoot, tilt, speed,
-saturation, energy, RMSE), so "worst" means largest. The PNGs are embedded in the page as base64, so the page stands alone.
+saturation, energy, RMSE), so "worst" means largest. The PNGs are embedded in the page as base64, so the
+page stands alone.
 """
 
 from __future__ import annotations
