@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from harness.cosim.fmi import OVERRIDES
 from harness.sweep.spec import Flight, SpecError, flight_id
 
 PROJECT_PLANT = "CrazyfliePlant"
@@ -55,8 +56,8 @@ def read_catalog(plant: str | Path, controller: str | Path) -> Catalog:
         md = read_model_description(str(path), validate=False)
         models[role] = md.modelName
         for sv in md.modelVariables:
-            if sv.causality != "parameter":
-                continue
+            if sv.causality != "parameter" or sv.name == OVERRIDES:
+                continue  # `overrides` carries the flight's values to the FMU (harness.cosim.fmi)
             if sv.name in params:
                 raise SpecError(f"both FMUs have a parameter '{sv.name}'; a sweep cannot tell them apart")
             params[sv.name] = Param(sv.name, role, sv.type, _bound(sv.min), _bound(sv.max))
