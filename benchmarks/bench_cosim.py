@@ -85,11 +85,25 @@ def _child(args: argparse.Namespace) -> int:
 
 
 def _run_child(case: str, args: argparse.Namespace, fmus: dict[str, Path]) -> dict:
+    from harness.cosim import interrupt
+
     cmd = [sys.executable, str(Path(__file__).resolve()), "--child", case]
     cmd += ["--reps", str(args.reps), "--duration", repr(args.duration)]
     if case != "direct":
         cmd += ["--plant", str(fmus["plant"]), "--controller", str(fmus["controller"])]
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    while True:
+        try:
+            stdout, stderr = proc.communicate(timeout=0.2)
+            break
+        except subprocess.TimeoutExpired:
+            if interrupt.requested():  # SIGINT/SIGTERM under cfsim bench: stop the case, write no JSON
+                proc.terminate()
+                stdout, stderr = proc.communicate()
+                break
+    # timings of a case that was interrupted would be wrong: an interrupted bench writes no result
+    interrupt.raise_if_requested(f"during benchmark case '{case}'")
+    proc = subprocess.CompletedProcess(cmd, proc.returncode, stdout, stderr)
     if proc.returncode != 0:
         raise RuntimeError(f"benchmark case '{case}' failed (exit {proc.returncode}):\n{proc.stderr.strip()}")
     return json.loads(proc.stdout.strip().splitlines()[-1])
