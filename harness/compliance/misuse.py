@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from harness.compliance.result import CheckResult
+from harness.cosim import interrupt
 
 STATUS = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 CASE_TIMEOUT_S = 60.0
@@ -342,8 +343,13 @@ def misuse_outcomes(fmu: Path | str, timeout: float = CASE_TIMEOUT_S) -> tuple[l
     table = _case_table(read_model_description(str(fmu), validate=False))
     applicable = {c: v[2] for c, v in table.items() if not isinstance(v, str)}
     skipped = {c: v for c, v in table.items() if isinstance(v, str)}
+    def run(case: str) -> Outcome:
+        # after a stop request the queued cases are not started (the pool waits for them on its way out)
+        interrupt.raise_if_requested("before a misuse case")
+        return _run_case(fmu, case, applicable[case], timeout)
+
     with ThreadPoolExecutor(max_workers=2) as pool:
-        outcomes = list(pool.map(lambda c: _run_case(fmu, c, applicable[c], timeout), applicable))
+        outcomes = list(pool.map(run, applicable))
     return outcomes, skipped
 
 

@@ -33,6 +33,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
+from harness.cosim import interrupt
 from harness.cosim.interface import (
     PWM_SIGNALS,
     SETPOINT_REALS,
@@ -441,9 +442,14 @@ class Master:
             )  # fmt: skip
         except FmuStopError as exc:
             status, message = "fmu-error", str(exc)
+        except KeyboardInterrupt:  # a stop request outside the tick loop (loading, initialisation)
+            status, message = "interrupted", f"interrupted at t = {t_ms / 1000:.3f} s"
         finally:
             for slave in reversed(slaves):
                 slave.close()
+        if interrupt.requested() and status != "ok":
+            # what a signal broke on its way out (an FMU call it hit returns fmi2Fatal) is not a failure
+            status, message = "interrupted", f"interrupted at t = {t_ms / 1000:.3f} s"
         return recorder.finish(status, message, t_ms / 1000.0, time.perf_counter() - wall0, meta)
 
 

@@ -3,9 +3,12 @@
 Python raises KeyboardInterrupt in whatever code runs when the signal arrives. In a flight that is nearly
 always an FMU's own Python code (pythonfmu runs it inside fmi2DoStep), which turns the exception into
 fmi2Fatal: the run then ends as an FMU failure, and the instance can no longer be freed. Under
-`stop_requests()` the first signal only sets a flag; the tick loop (harness.cosim.loop.fly) and the gate's
-group loop look at it between FMU calls and stop with status "interrupted". A second signal raises
-KeyboardInterrupt at once, for a user who does not want to wait.
+`stop_requests()` a signal that arrives while the tick loop (harness.cosim.loop.fly) runs only sets a flag,
+which the loop looks at between ticks: it stops with status "interrupted" and the rows so far. Elsewhere
+(building, loading, waiting for a child process) the signal sets the flag and raises KeyboardInterrupt as
+usual, so the command stops promptly; the commands report the flag, not whatever the exception broke on
+its way out (an FMU call it hit returns fmi2Fatal, which is then not reported as an FMU failure). A second
+signal always raises at once, for a user who does not want to wait.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from contextlib import contextmanager
 
 # One list, so the tick loop can keep a reference and test flag[0] without a function call per tick.
 FLAG = [False]
+IN_LOOP = [False]  # set by the tick loop while it runs: there a signal only sets FLAG
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 EXIT_STATUS = 130  # the shell's 128 + SIGINT, also used for SIGTERM so scripts see one "interrupted" code
 
@@ -35,9 +39,10 @@ def raise_if_requested(where: str = "") -> None:
 
 
 def _handler(signum: int, frame: object) -> None:
-    if FLAG[0]:
-        raise KeyboardInterrupt
+    again = FLAG[0]
     FLAG[0] = True
+    if again or not IN_LOOP[0]:
+        raise KeyboardInterrupt
 
 
 @contextmanager

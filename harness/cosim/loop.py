@@ -24,6 +24,7 @@ from collections.abc import Callable
 from typing import Protocol
 
 from harness.cosim.interrupt import FLAG as STOP_FLAG
+from harness.cosim.interrupt import IN_LOOP
 from harness.cosim.progress import Progress
 from harness.cosim.recorder import Recorder
 from harness.cosim.setpoints import Setpoint, SetpointSchedule
@@ -84,6 +85,7 @@ def fly(
     held: Setpoint | None = None
     stop = STOP_FLAG
     t_ms = 0
+    was_in_loop, IN_LOOP[0] = IN_LOOP[0], True
     try:
         for t_ms in range(duration_ms + 1):
             if stop[0]:  # a SIGINT/SIGTERM under harness.cosim.interrupt.stop_requests, seen between ticks
@@ -124,6 +126,7 @@ def fly(
     except KeyboardInterrupt:
         return "interrupted", f"interrupted by the user at t = {t_ms / 1000:.3f} s", t_ms
     finally:
+        IN_LOOP[0] = was_in_loop
         meter.done()
     return "ok", "", t_ms
 

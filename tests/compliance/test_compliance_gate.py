@@ -59,3 +59,29 @@ def test_gate_names_a_missing_fmu_and_exits_2(tmp_path, capsys):
     args = _args(tmp_path, "--plant", str(missing), "--controller", str(missing), "--only", "static")
     assert compliance.main(args) == 2
     assert f"FMU not found: {missing}" in capsys.readouterr().err
+
+
+def test_sigint_stops_the_gate_promptly_as_interrupted_not_as_failures(built_fmus, tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    report = tmp_path / "report.md"
+    cmd = [sys.executable, "-m", "harness.cli", "check", "--plant", str(built_fmus["CrazyfliePlant"])]
+    cmd += [
+        "--controller",
+        str(built_fmus["CrazyflieController"]),
+        "--only",
+        "misuse",
+        "--report",
+        str(report),
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)  # inside the misuse group: its children are running
+    os.kill(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, (out, err)
+    assert "cfsim: interrupted" in err and "[FAIL]" not in out and "checks passed" not in out
+    assert not report.exists()  # an interrupted gate writes no report that looks like a result
