@@ -116,3 +116,15 @@ def test_hover_check_refuses_a_hover_5_cm_off_and_accepts_one_within_2_cm():
     assert _hover(run(0.015, -0.015, 0.485), "t").passed
     for off in ((0.05, 0.0, 0.5), (0.0, -0.05, 0.5), (0.0, 0.0, 0.45), (0.0, 0.0, 0.55)):
         assert not _hover(run(*off), "t").passed, off
+
+
+def test_ssp_check_fails_an_ssp_that_holds_other_fmus_and_leaves_it_as_it_is(fmus, tmp_path):
+    from harness.compliance.system import ssp_checks
+
+    ssp = write_system_ssp(fmus["plant"], fmus["controller"], tmp_path / "CrazyflieSystem.ssp")
+    before = ssp.read_bytes()
+    other = tmp_path / "Other.fmu"
+    other.write_bytes(fmus["plant"].read_bytes() + b"\0")  # a different file under test
+    (result,) = ssp_checks(other, fmus["controller"], ssp)
+    assert not result.passed and "holds other FMUs than those under test" in result.details[0]
+    assert ssp.read_bytes() == before
