@@ -343,6 +343,7 @@ def misuse_outcomes(fmu: Path | str, timeout: float = CASE_TIMEOUT_S) -> tuple[l
     table = _case_table(read_model_description(str(fmu), validate=False))
     applicable = {c: v[2] for c, v in table.items() if not isinstance(v, str)}
     skipped = {c: v for c, v in table.items() if isinstance(v, str)}
+
     def run(case: str) -> Outcome:
         # after a stop request the queued cases are not started (the pool waits for them on its way out)
         interrupt.raise_if_requested("before a misuse case")
