@@ -173,7 +173,9 @@ def write_report(path: Path, plant: Path, controller: Path, results, figures) ->
         lines.append("")
     lines.append(f"Seconds per group: {figures.get('seconds', {})}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n")
+    tmp = path.with_name(f".{path.name}.tmp")  # renamed when complete: a failed write keeps the old report
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(path)
 
 
 def main(args: argparse.Namespace) -> int:
