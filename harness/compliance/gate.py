@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from harness.compliance.result import CheckResult
+from harness.cosim import interrupt
 from harness.resources import fmu_cache_dir
 
 GROUPS = ("static", "sequence", "misuse", "libcosim", "ssp", "swap", "host")
@@ -89,8 +90,21 @@ def _resolve(args: argparse.Namespace) -> tuple[Path, Path, Path]:
     for fmu in (plant, controller):
         if not fmu.is_file():
             raise ValueError(f"FMU not found: {fmu}")
-    # ssp_checks writes the system file of the two FMUs when it is missing or holds other FMUs
-    return plant, controller, (dist / "CrazyflieSystem.ssp").resolve()
+    ssp = (dist / "CrazyflieSystem.ssp").resolve()
+    if not (args.plant and args.controller):
+        _build_ssp_if_older(ssp, plant, controller)
+    # otherwise the SSP is checked as it is: one that holds other FMUs fails the ssp checks
+    return plant, controller, ssp
+
+
+def _build_ssp_if_older(ssp: Path, plant: Path, controller: Path) -> None:
+    """Part of the build step: the system file of FMUs the gate built itself, when missing or older."""
+    from harness.cosim.ssp import write_system_ssp
+
+    newest = max(plant.stat().st_mtime, controller.stat().st_mtime)
+    if not ssp.is_file() or ssp.stat().st_mtime < newest:
+        print(f"building {ssp} ...", file=sys.stderr)
+        write_system_ssp(plant, controller, ssp)
 
 
 def run_checks(
@@ -107,6 +121,7 @@ def run_checks(
         results.extend((group, r) for r in items)
 
     for group in groups:
+        interrupt.raise_if_requested(f"before the {group} checks")
         t0 = time.perf_counter()
         if group == "static":
             add(group, static_checks([plant, controller]))
@@ -144,7 +159,7 @@ def write_report(path: Path, plant: Path, controller: Path, results, figures) ->
         lines += [f"## {group}", "", "| result | check | evidence |", "|---|---|---|"]
         for r in items:
             evidence = "<br>".join(d.replace("|", "\\|").replace("\n", " ") for d in r.details)
-            lines.append(f"| {'PASS' if r.passed else 'FAIL'} | {r.name.replace('|', '/')} | {evidence} |")
+            lines.append(f"| {r.verdict} | {r.name.replace('|', '/')} | {evidence} |")
         lines.append("")
     if "libcosim_vs_master" in figures:
         lines += [
@@ -158,7 +173,9 @@ def write_report(path: Path, plant: Path, controller: Path, results, figures) ->
         lines.append("")
     lines.append(f"Seconds per group: {figures.get('seconds', {})}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n")
+    tmp = path.with_name(f".{path.name}.tmp")  # renamed when complete: a failed write keeps the old report
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(path)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -180,8 +197,10 @@ def main(args: argparse.Namespace) -> int:
         where = f"; report: {args.report}"
     except OSError as exc:
         where = f"; report not written: {exc}"
+    na = sum(not r.applicable for _, r in results)
+    counted = len(results) - na
     print(
-        f"cfsim check: {len(results) - len(failed)}/{len(results)} checks passed in "
-        f"{time.perf_counter() - t0:.0f} s{where}"
+        f"cfsim check: {counted - len(failed)}/{counted} checks passed"
+        f"{f' ({na} not applicable)' if na else ''} in {time.perf_counter() - t0:.0f} s{where}"
     )
     return 1 if failed else 0

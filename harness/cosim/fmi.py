@@ -14,6 +14,7 @@ Real -> Integer rounds to the nearest integer, halves away from zero, and satura
 from __future__ import annotations
 
 import ctypes
+import itertools
 import math
 import shutil
 import time
@@ -32,6 +33,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
+from harness.cosim import interrupt
 from harness.cosim.interface import (
     PWM_SIGNALS,
     SETPOINT_REALS,
@@ -92,6 +94,59 @@ def coerce_value(info: FmuInfo, var: Variable, value: Any) -> Any:
         raise InterfaceError(f"{where}: {value!r} is not a valid {var.type} value") from None
 
 
+# fmpy's logger proxy (fmpy.logging.addLoggerProxy) keeps one Python logger for the whole process: the one
+# registered last. With one logger per instance, the plant's messages went to the controller's tail and a
+# plant refusal came back without its reason. So every instance registers the same logger, which files each
+# message under the instance name it comes with; instance names are made unique per process.
+_LOG_TAILS: dict[str, deque[str]] = {}
+_instance_count = itertools.count(1)
+
+
+def _route_log(env, instance_name, status, category, message) -> None:
+    name = instance_name.decode("utf-8", "replace") if instance_name else ""
+    text = message.decode("utf-8", "replace") if message else ""
+    tail = _LOG_TAILS.get(name)
+    if tail is not None:
+        tail.append(f"[{STATUS_NAMES[status] if 0 <= status < 6 else status}] {text}")
+
+
+_LOGGER = fmi2CallbackLoggerTYPE(_route_log)
+
+
+OVERRIDES = "overrides"
+
+
+def format_overrides(params: dict[str, Any]) -> str:
+    """The `overrides` string of typed parameter values (name=value;..., floats by repr: exact)."""
+    items = []
+    for name, value in params.items():
+        text = ("true" if value else "false") if isinstance(value, bool) else repr(value)
+        if isinstance(value, str):
+            text = value
+            if ";" in value or "=" in value:
+                raise InterfaceError(f"parameter {name}: a value for `overrides` cannot hold ';' or '='")
+        items.append(f"{name}={text}")
+    return ";".join(items)
+
+
+def with_overrides(info: FmuInfo, params: dict[str, Any]) -> dict[str, Any]:
+    """params, plus (for an FMU with a String parameter `overrides`, like ours) all of them in `overrides`.
+
+    Our FMUs treat a single parameter equal to its declared start as not set, so that tools writing every
+    start value back keep the chosen preset or release; `overrides` is applied after the preset or release
+    whatever its values, so the user's values always apply. Other FMUs get the single parameters only."""
+    var = info.variables.get(OVERRIDES)
+    if var is None or var.type != "String" or var.causality != "parameter" or not params:
+        return params
+    if OVERRIDES in params:
+        if len(params) > 1:
+            raise InterfaceError(
+                f"{info.role} FMU {info.path.name}: give either '{OVERRIDES}' or single parameters, not both"
+            )
+        return params
+    return {**params, OVERRIDES: format_overrides(params)}
+
+
 class _Slave:
     """One instantiated FMU with cached raw FMI functions and a tail of its log messages."""
 
@@ -99,6 +154,8 @@ class _Slave:
         self.info = info
         self.role = info.role
         self.log: deque[str] = deque(maxlen=20)
+        self.instance_name = f"{instance_name}#{next(_instance_count)}"
+        _LOG_TAILS[self.instance_name] = self.log
         self.unzip_dir = None
         try:
             self.unzip_dir = extract(str(info.path))
@@ -106,14 +163,15 @@ class _Slave:
                 guid=info.guid,
                 unzipDirectory=self.unzip_dir,
                 modelIdentifier=info.model_identifier,
-                instanceName=instance_name,
+                instanceName=self.instance_name,
             )
         except Exception as exc:  # a bad archive or a missing/unloadable binary for this platform
             if self.unzip_dir is not None:
                 shutil.rmtree(self.unzip_dir, ignore_errors=True)
+            _LOG_TAILS.pop(self.instance_name, None)
             raise FmuStopError(f"{self.role} FMU {info.path.name}: cannot be loaded ({exc})") from None
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
+        self.callbacks.logger = _LOGGER
         from fmpy import calloc, free
 
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
@@ -132,10 +190,6 @@ class _Slave:
         self.set = {"Real": f["fmi2SetReal"], "Integer": f["fmi2SetInteger"], "Boolean": f["fmi2SetBoolean"]}
         self.c: ctypes.c_void_p | None = None
 
-    def _logger(self, env, instance_name, status, category, message) -> None:
-        text = message.decode("utf-8", "replace") if message else ""
-        self.log.append(f"[{STATUS_NAMES[status] if 0 <= status < 6 else status}] {text}")
-
     def last_messages(self) -> str:
         return ("; FMU log: " + " | ".join(self.log)) if self.log else ""
 
@@ -150,7 +204,7 @@ class _Slave:
 
     def setup(self, params: dict[str, Any], stop_time: float, start_time: float = 0.0) -> None:
         try:
-            self.fmu.instantiate(callbacks=self.callbacks)
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
         except Exception as exc:
             raise FmuStopError(
                 f"{self.role} FMU {self.info.path.name}: instantiation failed ({exc}){self.last_messages()}"
@@ -161,7 +215,8 @@ class _Slave:
             self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
             # Strings first: a preset or release selects defaults that the single parameters then override.
             for name, value in sorted(
-                params.items(), key=lambda kv: self.info.variables[kv[0]].type != "String"
+                with_overrides(self.info, params).items(),
+                key=lambda kv: self.info.variables[kv[0]].type != "String",
             ):
                 var = self.info.variables[name]
                 setter = {
@@ -213,6 +268,7 @@ class _Slave:
             except Exception:  # a failed instance may refuse; nothing more can be done for it
                 pass
         shutil.rmtree(self.unzip_dir, ignore_errors=True)
+        _LOG_TAILS.pop(self.instance_name, None)
 
 
 @dataclass
@@ -308,7 +364,9 @@ class Master:
 
     @staticmethod
     def _check_params(info: FmuInfo, params: dict[str, Any]) -> dict[str, Any]:
-        return {name: coerce_value(info, check_parameter(info, name), v) for name, v in params.items()}
+        checked = {name: coerce_value(info, check_parameter(info, name), v) for name, v in params.items()}
+        with_overrides(info, checked)  # refuses here, before any FMU is loaded, what it cannot pass on
+        return checked
 
     def _resolve_record(self, names: list[str]) -> list[tuple[str, str, Variable | None]]:
         """Each recorded column -> (column, source, variable); source: 'setpoint', 'plant', 'controller'."""
@@ -385,8 +443,8 @@ class Master:
             plant.setup(self.plant_params, stop_time, start_ms / 1000.0)
             ctrl.setup(self.ctrl_params, stop_time, start_ms / 1000.0)
             # the sidecar records what the FMUs hold, not what was asked for: preset defaults included
-            meta["plant_parameters_applied"] = plant.parameters()
-            meta["controller_parameters_applied"] = ctrl.parameters()
+            for key, slave in (("plant_effective", plant), ("controller_effective", ctrl)):
+                meta[key] = slave.parameters()
             backend = FmiBackend(self, plant, ctrl, resolved)
             status, message, t_ms = fly(
                 backend, setpoints, duration_ms, recorder, record_interval_ms=record_interval_ms,
@@ -395,9 +453,14 @@ class Master:
             )  # fmt: skip
         except FmuStopError as exc:
             status, message = "fmu-error", str(exc)
+        except KeyboardInterrupt:  # a stop request outside the tick loop (loading, initialisation)
+            status, message = "interrupted", f"interrupted at t = {t_ms / 1000:.3f} s"
         finally:
             for slave in reversed(slaves):
                 slave.close()
+        if interrupt.requested() and status != "ok":
+            # what a signal broke on its way out (an FMU call it hit returns fmi2Fatal) is not a failure
+            status, message = "interrupted", f"interrupted at t = {t_ms / 1000:.3f} s"
         return recorder.finish(status, message, t_ms / 1000.0, time.perf_counter() - wall0, meta)
 
 

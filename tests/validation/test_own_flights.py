@@ -214,7 +214,7 @@ def test_a_runs_own_output_replays_as_its_setpoints_and_the_sidecar_holds_the_ap
     a, b = (np.loadtxt(p, delimiter=",", skiprows=1) for p in (first, second))
     assert a.shape == b.shape and np.array_equal(a, b)
     side = json.loads(second.with_suffix(".json").read_text())
-    plant, ctrl = side["plant_parameters_applied"], side["controller_parameters_applied"]
+    plant, ctrl = side["plant_effective"], side["controller_effective"]
     assert plant["preset"] == "paper-text" and ctrl["release"] == "2023.11"
     # values the preset chose, read back from the FMU, not only those given on the command line
     assert plant["tau_motor"] == 0.0 and plant["mass"] == 0.032 and plant["z0"] == 0.0
