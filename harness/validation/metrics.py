@@ -84,6 +84,8 @@ class ConfigurationMetrics:
     steps: list[dict[str, Any]] = field(default_factory=list)  # flightmetrics.StepResponse fields
     hover_pwm: list[float] = field(default_factory=list)  # mean m1..m4 in the hovers
     extra: dict[str, float] = field(default_factory=dict)  # extra_rmse: vbat, rates, velocity if logged
+    # where the trajectory went: a run that did not finish writes <name>.partial.csv beside an earlier file
+    trajectory: str = ""
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {

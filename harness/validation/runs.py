@@ -122,6 +122,7 @@ def _summary(
         status=result.status,
         description=config.description,
         message="" if complete else (result.message or f"stopped at t = {result.t_end_s:.3f} s"),
+        trajectory=str(result.meta.get("output", "")),
     )
     if not complete:
         return entry
@@ -313,7 +314,8 @@ def run_validation(
     if figures:
         from harness.validation.report import write_report
 
-        write_report(metrics, {n: csvs[n] for n in names}, log, out_dir)
+        written = {n: Path(configs[n].trajectory) if configs[n].trajectory else csvs[n] for n in names}
+        write_report(metrics, written, log, out_dir)
     return metrics
 
 

@@ -31,7 +31,18 @@ TIME = {"s": 1}
 QUANTITY = {
     **dict.fromkeys(("x", "y", "z", "x_sp", "y_sp", "z_sp", "x0", "y0", "z0", "d"), LENGTH),
     **dict.fromkeys(
-        ("vx", "vy", "vz", "posCtlPid.xVelMax", "posCtlPid.yVelMax", "posCtlPid.zVelMax"), VELOCITY
+        (
+            "vx",
+            "vy",
+            "vz",
+            "vx0",
+            "vy0",
+            "vz0",
+            "posCtlPid.xVelMax",
+            "posCtlPid.yVelMax",
+            "posCtlPid.zVelMax",
+        ),
+        VELOCITY,
     ),
     "g": ACCELERATION,
     **dict.fromkeys(("qw", "qx", "qy", "qz", "cmd_thrust"), ONE),

@@ -234,7 +234,11 @@ def _interrupt_validate(tmp_path: Path, jobs: int, wait_for: str, duration: int)
            "--quiet"]  # fmt: skip
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
-    while not (out / wait_for).exists() and time.monotonic() < deadline and proc.poll() is None:
+    # the recorder streams a flight to a hidden temporary name and renames it when the flight ends
+    def started() -> bool:
+        return (out / wait_for).exists() or any(out.glob(f".{wait_for}.*.tmp"))
+
+    while not started() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.1)
     time.sleep(0.5)  # inside that flight (the in-process path flies about 8 s of flight per second)
     os.killpg(proc.pid, signal.SIGINT)
