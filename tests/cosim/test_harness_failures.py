@@ -100,5 +100,6 @@ def test_a_signal_mid_run_ends_it_as_interrupted_with_the_partial_csv(
     assert side["status"] == "interrupted"
     lines = out.read_text().splitlines()
     assert len(lines) > 100 and lines[0].startswith("t_s,")
-    assert float(lines[-1].split(",")[0]) == pytest.approx(side["t_end_s"], abs=0.01)
+    # the last row is the last record tick before the stop: at most one record interval (10 ms) earlier
+    assert 0.0 <= side["t_end_s"] - float(lines[-1].split(",")[0]) <= 0.01 + 1e-9
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "run.json"]
