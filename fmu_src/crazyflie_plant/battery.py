@@ -73,3 +73,25 @@ def make_battery(model: str, v_constant: float) -> Battery:
     if model == "constant":
         return ConstantBattery(v_constant)
     raise ValueError(f"unknown battery model {model!r}")
+
+
+class OcvIrBattery(PolynomialBattery):
+    """Load-dependent pack: V = OCV(t) − I·R with I = P_elec / V and P_elec = P_shaft / η.
+
+    V is the larger root of V² − OCV·V + R·P_elec = 0. eq. (12) is a discharge fit under a hover load, so the
+    open-circuit voltage is eq. (12) plus the hover draw's drop, OCV(t) = V_eq12(t) + R·P_hover/V_nominal:
+    a hover draw reproduces eq. (12) to first order. η = shaft power / electrical power in hover.
+    """
+
+    uses_load = True
+
+    def __init__(self, r_internal: float, p_elec_hover: float, v_nominal: float, efficiency: float) -> None:
+        self.r = float(r_internal)
+        self.inv_eta = 1.0 / float(efficiency)
+        self.hover_drop = self.r * float(p_elec_hover) / float(v_nominal)
+
+    def voltage(self, t: float, load_power: float = 0.0) -> float:
+        ocv = super().voltage(t) + self.hover_drop
+        disc = ocv * ocv - 4.0 * self.r * load_power * self.inv_eta
+        # beyond the pack's maximum power (disc < 0) the voltage collapses to OCV/2, the maximum-power point
+        return 0.5 * (ocv + math.sqrt(disc)) if disc > 0.0 else 0.5 * ocv

@@ -22,8 +22,8 @@ from __future__ import annotations
 import math
 
 from . import ground
-from .battery import make_battery
-from .params import PlantParams, params_for_preset, validate
+from .battery import Battery, make_battery
+from .params import PlantParams, effects_on, params_for_preset, validate
 from .rigid_body import normalised, quat_exp_rate, quat_from_yaw, quat_mul, quat_to_euler
 from .rotors import PWM_MAX, RPM_TO_RAD_S
 from .rotors import body_wrench as _wrench
@@ -54,13 +54,31 @@ def _invert3(a: tuple[tuple[float, float, float], ...]) -> tuple[float, ...]:
     return (c11 / det, c12 / det, c13 / det, c22 / det, c23 / det, c33 / det)
 
 
+def check_pwm(m1: float, m2: float, m3: float, m4: float) -> None:
+    """Raise ValueError naming the first motor command that is not a number in 0..PWM_MAX."""
+    if not (0 <= m1 <= PWM_MAX and 0 <= m2 <= PWM_MAX and 0 <= m3 <= PWM_MAX and 0 <= m4 <= PWM_MAX):
+        for i, value in enumerate((m1, m2, m3, m4)):
+            if not (isinstance(value, (int, float)) and 0 <= value <= PWM_MAX):
+                raise ValueError(f"motor PWM m{i + 1} = {value!r} is not a number in 0..{PWM_MAX}")
+
+
 class Plant:
-    """The vehicle. Call set_pwm, then do_step(t, h); read the output attributes (OUTPUT_NAMES)."""
+    """The vehicle. Call set_pwm, then do_step(t, h); read the output attributes (OUTPUT_NAMES).
+
+    Plant(params) with any issue-11 effect on (params.effects_on) is an effects.EffectsPlant: the paper's
+    code paths below stay as they are, bit for bit, for every preset without those effects."""
+
+    def __new__(cls, params: PlantParams | None = None) -> Plant:
+        if cls is Plant and effects_on(params_for_preset() if params is None else params):
+            from .effects import EffectsPlant
+
+            cls = EffectsPlant
+        return super().__new__(cls)
 
     def __init__(self, params: PlantParams | None = None) -> None:
         self.params = params_for_preset() if params is None else validate(params)
         p = self.params
-        self._battery = make_battery(p.battery, p.v_constant)
+        self._battery = self._make_battery()
         self._lag = p.tau_motor > 0.0
         self._seed = p.attitude == "seed-per-ms"
         self._rates = self._make_rates()
@@ -78,6 +96,9 @@ class Plant:
         )
         self._uses_load = self._battery.uses_load
         self.reset()
+
+    def _make_battery(self) -> Battery:
+        return make_battery(self.params.battery, self.params.v_constant)
 
     def _make_rates(self):
         """The stage derivative (accelerations, q̇, ω̇) as a closure over the constant parameters."""
@@ -151,10 +172,7 @@ class Plant:
     # ------------------------------------------------------------------ inputs
     def set_pwm(self, m1: float, m2: float, m3: float, m4: float) -> None:
         """Motor commands in PWM counts, 0..65535, held until the next call."""
-        if not (0 <= m1 <= PWM_MAX and 0 <= m2 <= PWM_MAX and 0 <= m3 <= PWM_MAX and 0 <= m4 <= PWM_MAX):
-            for i, value in enumerate((m1, m2, m3, m4)):
-                if not (isinstance(value, (int, float)) and 0 <= value <= PWM_MAX):
-                    raise ValueError(f"motor PWM m{i + 1} = {value!r} is not a number in 0..{PWM_MAX}")
+        check_pwm(m1, m2, m3, m4)
         self._pwm = (m1, m2, m3, m4)
         slope, offset, stops = self._map
         # eq. (13) at V_nominal, rad/s (once per tick)

@@ -7,6 +7,15 @@ Sources:
 - "eq. (13)": the paper's PWM-to-rotor-speed map rpm = 0.2685·PWM + 4070.3, scaled by V/3.7.
 - "eq. (12)" and the double exponential: the paper's battery models (battery.py).
 - "identified": the motor time constant fitted to the paper's motor logs (tools/identify_motor_lag.py).
+- "Förster 2015": J. Förster, "System Identification of the Crazyflie 2.0 Nano Quadrocopter", ETH Zürich
+  (2015), the rotor-drag matrix K_aero (the values gym-pybullet-drones and RotorPy carry).
+- "platform_defaults_cf2.h": the Crazyflie firmware's thrust model from release 2025.09 on, thrust per motor
+  a cubic in the motor voltage u = PWM/65535·V_bat, and the thrust-to-torque ratio, for the legacy (original
+  2.1) and the 2.1+ propellers (thrust.py).
+- "Bitcraze 2015": Bitcraze's PWM-to-thrust bench table (current, voltage, thrust, rpm), which bounds the
+  hover electrical power and the pack's internal resistance.
+- "cfsim identify": fitted to the paper's validation flight by `cfsim identify` (harness/identify; the fit,
+  its standard errors and cross-validation are in crazyflie_plant/README.md, "Identified parameters").
 - Presets: DESIGN.md, "Plant presets".
 """
 
@@ -16,12 +25,21 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-BATTERY_MODELS = ("polynomial", "double-exponential", "constant")
+BATTERY_MODELS = ("polynomial", "double-exponential", "constant", "ocv-ir")
+THRUST_MAPS = ("eq13", "cubic-legacy", "cubic-2.1+")
 ATTITUDE_MODES = ("quaternion-rk4", "seed-per-ms")
 
 # First-order motor time constant: joint fit to data/motor_pitch_oscillation_20s.csv (37 ms alone) and
 # data/motor_step_test_0p5s.csv (95 ms alone); tools/identify_motor_lag.py, README.md "Motor time constant".
 TAU_MOTOR_IDENTIFIED = 0.051
+
+# Förster 2015: rotor drag F_body = -(Σ|ω_i|)·diag(K_xy, K_xy, K_z)·v_body, N·s/m per rad/s of rotor speed.
+K_AERO_XY_FORSTER = 9.1785e-7
+K_AERO_Z_FORSTER = 10.311e-7
+# Parasitic drag area C_d·A of the body: issue 11's first-principles estimate.
+CDA_ESTIMATE = 1.4e-3
+# platform_defaults_cf2.h THRUST2TORQUE, legacy propellers (the paper's flight, 2024-06, predates 2.1+).
+THRUST_TO_TORQUE_LEGACY = 0.007350862856566459
 
 
 def _field(default: object, unit: str | None, source: str, doc: str) -> Any:
@@ -101,6 +119,55 @@ class PlantParams:
     dt_max: float = _field(
         1e-3, "s", "", "largest internal RK4 substep; a step of h uses ceil(h/dt_max) equal substeps"
     )
+    # --- issue-11 effects (effects.py). Each off value below leaves the plant bit-identical to the paper's.
+    k_aero_xy: float = _field(
+        0.0, "kg/rad", "Förster 2015: 9.1785e-7", "rotor drag per rad/s of Σ|ω_i| along body x and y, 0 = off"
+    )
+    k_aero_z: float = _field(
+        0.0, "kg/rad", "Förster 2015: 10.311e-7", "rotor drag per rad/s of Σ|ω_i| along body z, 0 = off"
+    )
+    drag_scale: float = _field(
+        1.0, "1", "", "multiplier of k_aero_xy and k_aero_z (the quantity cfsim identify fits)"
+    )
+    cda: float = _field(
+        0.0, "m2", "issue 11 estimate: 1.4e-3", "parasitic body drag area C_d·A, F = -½ρ·C_dA·|v|·v, 0 = off"
+    )
+    rho_air: float = _field(1.225, "kg/m3", "ISA sea level", "air density of the parasitic drag")
+    thrust_map: str = _field(
+        "eq13",
+        None,
+        "eq. (13); platform_defaults_cf2.h",
+        "PWM-to-thrust map: eq13 (paper), cubic-legacy or cubic-2.1+ (Bitcraze, thrust cubic in PWM/65535·V)",
+    )
+    thrust_to_torque: float = _field(
+        0.0,
+        "m",
+        "platform_defaults_cf2.h: 0.00735 (legacy)",
+        "yaw torque per thrust, Q_i = r·T_i; 0 = the paper's Q_i = k_q·ω_i²",
+    )
+    thrust_scale_1: float = _field(1.0, "1", "", "thrust multiplier of M1 (imbalance)")
+    thrust_scale_2: float = _field(1.0, "1", "", "thrust multiplier of M2 (imbalance)")
+    thrust_scale_3: float = _field(1.0, "1", "", "thrust multiplier of M3 (imbalance)")
+    thrust_scale_4: float = _field(1.0, "1", "", "thrust multiplier of M4 (imbalance)")
+    torque_scale_1: float = _field(1.0, "1", "", "drag-torque multiplier of M1 (imbalance)")
+    torque_scale_2: float = _field(1.0, "1", "", "drag-torque multiplier of M2 (imbalance)")
+    torque_scale_3: float = _field(1.0, "1", "", "drag-torque multiplier of M3 (imbalance)")
+    torque_scale_4: float = _field(1.0, "1", "", "drag-torque multiplier of M4 (imbalance)")
+    torque_offset_x: float = _field(0.0, "N.m", "", "constant body roll torque (CoG offset, imbalance)")
+    torque_offset_y: float = _field(0.0, "N.m", "", "constant body pitch torque (CoG offset, imbalance)")
+    torque_offset_z: float = _field(0.0, "N.m", "", "constant body yaw torque (rotor imbalance)")
+    motor_delay: float = _field(
+        0.0, "s", "", "transport delay of the PWM commands, whole communication steps (1 ms), 0 = off"
+    )
+    r_internal: float = _field(
+        0.16, "Ohm", "Bitcraze 2015", "internal resistance of the ocv-ir battery, V = OCV - I·R"
+    )
+    p_elec_hover: float = _field(
+        8.7,
+        "W",
+        "Bitcraze 2015",
+        "electrical power in hover: sets the motor efficiency and the ocv-ir battery's OCV",
+    )
 
     def inertia(self) -> tuple[tuple[float, float, float], ...]:
         """The symmetric 3x3 inertia matrix, kg.m2."""
@@ -111,6 +178,48 @@ class PlantParams:
         )
 
 
+def torque_coefficient(params: PlantParams) -> float:
+    """κ of the yaw drag torque Q_i = κ·ω_i², N.m.s2/rad2: r·k_t with a thrust-to-torque ratio, else k_q."""
+    return params.thrust_to_torque * params.k_t if params.thrust_to_torque > 0.0 else params.k_q
+
+
+def rotor_inertia_from_lag(params: PlantParams) -> float:
+    """The rotor inertia a purely mechanical lag implies: J·ω̇ = Q_motor − κ·ω², linearised about hover
+    (ω_h = sqrt(m·g / (4·k_t))), has the time constant τ = J / (2·κ·ω_h), so J = 2·κ·ω_h·τ, with the active
+    yaw-torque coefficient κ (torque_coefficient)."""
+    omega_hover = math.sqrt(params.mass * params.g / (4.0 * params.k_t))
+    return 2.0 * torque_coefficient(params) * omega_hover * params.tau_motor
+
+
+def _with_consistent_inertia(params: PlantParams) -> PlantParams:
+    return replace(params, j_rotor=rotor_inertia_from_lag(params))
+
+
+PAPER_TEXT = PlantParams(
+    battery="polynomial", motor_stops_at_zero=False, tau_motor=0.0, attitude="quaternion-rk4"
+)
+# literature: every issue-11 effect at its published value, nothing fitted to a flight.
+LITERATURE = _with_consistent_inertia(
+    PlantParams(
+        k_aero_xy=K_AERO_XY_FORSTER,
+        k_aero_z=K_AERO_Z_FORSTER,
+        cda=CDA_ESTIMATE,
+        thrust_map="cubic-legacy",
+        thrust_to_torque=THRUST_TO_TORQUE_LEGACY,
+    )
+)
+# best: literature plus what `cfsim identify` fitted on the first half (t < 115 s) of the paper's validation
+# flight (drag_scale, tau_motor; thrust_to_torque kept at Bitcraze's value because it trades off with the yaw
+# offset, |corr| 0.994), and the torque offsets that balance the plant at the log's mean hover PWM
+# (harness.identify.imbalance). crazyflie_plant/README.md, "Identified parameters".
+BEST_FITTED = {
+    "drag_scale": 2.7185,
+    "tau_motor": 0.08334,
+    "torque_offset_x": -7.76e-5,
+    "torque_offset_y": 1.40e-4,
+    "torque_offset_z": 2.409e-4,
+}
+
 PRESETS: dict[str, PlantParams] = {
     "paper-simulink": PlantParams(
         battery="double-exponential",
@@ -118,30 +227,37 @@ PRESETS: dict[str, PlantParams] = {
         tau_motor=0.0,
         attitude="seed-per-ms",
     ),
-    "paper-text": PlantParams(
-        battery="polynomial",
-        motor_stops_at_zero=False,
-        tau_motor=0.0,
-        attitude="quaternion-rk4",
-    ),
-    "best": PlantParams(j_rotor=0.0),  # j_rotor set below, from the lag
+    "paper-text": PAPER_TEXT,
+    "literature": LITERATURE,
+    "best": _with_consistent_inertia(replace(LITERATURE, **BEST_FITTED)),
+    # the project's previous best (before issue 11): the paper's plant with the identified 51 ms rotor lag and
+    # the rotor inertia it implies (1.22e-7 kg.m2); without that inertia's reaction torque the lagged plant
+    # flips under the 2023.11 controller at the validation flight's 130 s step
+    # (docs/investigations/best_motor_lag.md). Derived from tau_motor and Table 1, not fitted to any flight.
+    "paper-lag": _with_consistent_inertia(PlantParams()),
 }
 
-
-def rotor_inertia_from_lag(params: PlantParams) -> float:
-    """The rotor inertia a purely mechanical lag implies: J·ω̇ = Q_motor − k_q·ω², linearised about hover
-    (ω_h = sqrt(m·g / (4·k_t))), has the time constant τ = J / (2·k_q·ω_h), so J = 2·k_q·ω_h·τ."""
-    omega_hover = math.sqrt(params.mass * params.g / (4.0 * params.k_t))
-    return 2.0 * params.k_q * omega_hover * params.tau_motor
-
-
-# best: the identified lag read as rotor inertia (1.22e-7 kg.m2); without its reaction torque the lagged
-# plant flips under the 2023.11 controller at the validation flight's 130 s step
-# (docs/investigations/best_motor_lag.md). Derived from tau_motor and Table 1, not fitted to any flight.
-PRESETS["best"] = replace(PRESETS["best"], j_rotor=rotor_inertia_from_lag(PRESETS["best"]))
+# The preset an FMU built by `cfsim build --params` starts from (fitted.py, written by the build), else best.
+try:
+    from .fitted import FITTED_BASE, FITTED_VALUES  # type: ignore[import-not-found]
+except ImportError:  # the source tree and plain builds ship no fitted values
+    DEFAULT_PRESET = "best"
+else:
+    PRESETS["fitted"] = replace(PRESETS[FITTED_BASE], **FITTED_VALUES)
+    DEFAULT_PRESET = "fitted"
 
 FIELD_NAMES = tuple(f.name for f in fields(PlantParams))
 FIELD_TYPES = {f.name: type(getattr(PRESETS["best"], f.name)) for f in fields(PlantParams)}
+# The effects that need the generic stage derivative (effects.py) when not at these values.
+EFFECTS_OFF = {
+    name: getattr(PlantParams(), name)
+    for name in FIELD_NAMES[FIELD_NAMES.index("k_aero_xy") : FIELD_NAMES.index("motor_delay") + 1]
+}
+
+
+def effects_on(params: PlantParams) -> bool:
+    """True if any issue-11 effect is on (then the plant runs the generic path, effects.py)."""
+    return params.battery == "ocv-ir" or any(getattr(params, n) != v for n, v in EFFECTS_OFF.items())
 
 
 def validate(params: PlantParams) -> PlantParams:
@@ -160,7 +276,22 @@ def validate(params: PlantParams) -> PlantParams:
     for name in positive:
         if getattr(params, name) <= 0.0:
             raise ValueError(f"plant parameter {name} must be > 0, got {getattr(params, name)!r}")
-    for name in ("k_q", "g", "tau_motor", "rpm_offset", "j_rotor"):
+    for name in (
+        "k_q",
+        "g",
+        "tau_motor",
+        "rpm_offset",
+        "j_rotor",
+        "k_aero_xy",
+        "k_aero_z",
+        "drag_scale",
+        "cda",
+        "rho_air",
+        "thrust_to_torque",
+        "motor_delay",
+        "r_internal",
+        *(f"{kind}_scale_{i}" for kind in ("thrust", "torque") for i in range(1, 5)),
+    ):
         if getattr(params, name) < 0.0:
             raise ValueError(f"plant parameter {name} must be >= 0, got {getattr(params, name)!r}")
     if params.battery not in BATTERY_MODELS:
@@ -168,6 +299,18 @@ def validate(params: PlantParams) -> PlantParams:
         raise ValueError(f"unknown battery model {params.battery!r}; choose one of {choices}")
     if params.battery == "constant" and params.v_constant <= 0.0:
         raise ValueError(f"plant parameter v_constant must be > 0, got {params.v_constant!r}")
+    if params.thrust_map not in THRUST_MAPS:
+        raise ValueError(f"unknown thrust map {params.thrust_map!r}; choose one of {', '.join(THRUST_MAPS)}")
+    if params.p_elec_hover <= 0.0:
+        raise ValueError(f"plant parameter p_elec_hover must be > 0, got {params.p_elec_hover!r}")
+    if abs(params.motor_delay * 1000.0 - round(params.motor_delay * 1000.0)) > 1e-9:
+        raise ValueError(
+            f"plant parameter motor_delay = {params.motor_delay!r} s is not a whole number of ms"
+        )
+    if effects_on(params) and params.attitude != "quaternion-rk4":
+        raise ValueError(
+            "the issue-11 effects (drag, thrust map, imbalance, delay, ocv-ir) need quaternion-rk4"
+        )
     if params.attitude not in ATTITUDE_MODES:
         choices = ", ".join(ATTITUDE_MODES)
         raise ValueError(f"unknown attitude mode {params.attitude!r}; choose one of {choices}")

@@ -49,7 +49,9 @@ def _schedule(seconds: float) -> list[tuple[int, int, int, int]]:
 
 
 def _plant_run(schedule, dt_max: float) -> np.ndarray:
-    params = params_for_preset("best", tau_motor=TAU, j_rotor=J_ROTOR, ground=False, z0=Z0, dt_max=dt_max)
+    params = params_for_preset(
+        "paper-lag", tau_motor=TAU, j_rotor=J_ROTOR, ground=False, z0=Z0, dt_max=dt_max
+    )
     plant = Plant(params)
     for k, pwm in enumerate(schedule):
         plant.set_pwm(*pwm)

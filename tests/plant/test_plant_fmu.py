@@ -78,7 +78,7 @@ def test_every_real_has_a_unit_and_every_model_parameter_is_exposed(plant_fmu):
         assert variables[name].causality == "output"
     for name in ("m1", "m2", "m3", "m4"):
         assert variables[name].causality == "input" and variables[name].type == "Integer"
-    params = params_for_preset("best")
+    params = params_for_preset("paper-lag")
     for name in params.__dataclass_fields__:
         assert variables[name].causality == "parameter"
     assert variables["preset"].start == "best"

@@ -12,10 +12,11 @@ from plant_support import INERTIA, K_Q, K_T, battery_poly, speed_from_pwm
 # plant_support puts fmu_src on sys.path in a plain checkout, so it comes first
 # isort: split
 from crazyflie_plant import OUTPUT_NAMES, PRESETS, Plant, params_for_preset
+from crazyflie_plant.params import FIELD_NAMES
 
 
 def test_table_1_values_with_the_corrected_iyy():
-    p = params_for_preset("best")
+    p = params_for_preset("paper-lag")
     assert (p.mass, p.d, p.k_t, p.k_q, p.g) == (0.032, 0.065, K_T, K_Q, 9.81)
     assert np.allclose(np.array(p.inertia()), INERTIA, rtol=1e-15, atol=0.0)
     assert p.iyy == 16.655602e-6
@@ -30,6 +31,20 @@ def test_presets_follow_the_design_table():
         "polynomial", False, 0.0, "quaternion-rk4",
     )  # fmt: skip
     assert best.battery == "polynomial" and best.motor_stops_at_zero and best.tau_motor > 0.0
+    literature = PRESETS["literature"]
+    assert (literature.thrust_map, literature.k_aero_xy, literature.thrust_to_torque) == (
+        "cubic-legacy", 9.1785e-7, 0.007350862856566459,
+    )  # fmt: skip
+    # best = literature + the fitted values only
+    fitted = {n for n in FIELD_NAMES if getattr(best, n) != getattr(literature, n)}
+    assert fitted == {
+        "drag_scale",
+        "tau_motor",
+        "j_rotor",
+        "torque_offset_x",
+        "torque_offset_y",
+        "torque_offset_z",
+    }
     for p in PRESETS.values():
         assert (p.v_nominal, p.g, p.ground, p.x0, p.y0, p.z0, p.yaw0) == (3.7, 9.81, True, 0, 0, 0, 0)
 
@@ -57,7 +72,7 @@ def test_explicit_parameters_override_the_preset():
 )
 def test_bad_parameters_are_refused_with_a_message_naming_them(kwargs, message):
     with pytest.raises(ValueError, match=message):
-        params_for_preset("best", **kwargs)
+        params_for_preset("paper-lag", **kwargs)
 
 
 def test_unknown_preset_is_refused():
@@ -76,7 +91,7 @@ def test_unknown_preset_is_refused():
     ],
 )
 def test_battery_models_give_the_papers_voltages(battery, t, expected):
-    plant = Plant(params_for_preset("best", battery=battery, v_constant=3.9))
+    plant = Plant(params_for_preset("paper-lag", battery=battery, v_constant=3.9))
     if t > 0:
         plant.do_step(0.0, t)
     assert plant.vbat == pytest.approx(expected, rel=1e-12)
@@ -84,14 +99,16 @@ def test_battery_models_give_the_papers_voltages(battery, t, expected):
 
 @pytest.mark.parametrize(("stops", "expected_rpm"), [(True, 0.0), (False, 4070.3)])
 def test_pwm_zero_stops_the_motor_or_gives_the_affine_speed(stops, expected_rpm):
-    plant = Plant(params_for_preset("best", motor_stops_at_zero=stops, tau_motor=0.0, battery="constant"))
+    plant = Plant(
+        params_for_preset("paper-lag", motor_stops_at_zero=stops, tau_motor=0.0, battery="constant")
+    )
     plant.set_pwm(0, 0, 0, 0)
     plant.do_step(0.0, 1e-3)
     assert plant.omega1 * 60 / (2 * math.pi) == pytest.approx(expected_rpm, rel=1e-12, abs=1e-12)
 
 
 def test_rotor_speed_scales_with_battery_voltage():
-    plant = Plant(params_for_preset("best", tau_motor=0.0, battery="constant", v_constant=3.2))
+    plant = Plant(params_for_preset("paper-lag", tau_motor=0.0, battery="constant", v_constant=3.2))
     plant.set_pwm(30000, 40000, 50000, 60000)
     plant.do_step(0.0, 1e-3)
     speeds = [plant.omega1, plant.omega2, plant.omega3, plant.omega4]
@@ -100,7 +117,7 @@ def test_rotor_speed_scales_with_battery_voltage():
 
 def test_motor_lag_approaches_the_static_speed_with_its_time_constant():
     tau = 0.05
-    plant = Plant(params_for_preset("best", tau_motor=tau, battery="constant", v_constant=3.7))
+    plant = Plant(params_for_preset("paper-lag", tau_motor=tau, battery="constant", v_constant=3.7))
     plant.set_pwm(40000, 40000, 40000, 40000)
     for k in range(50):
         plant.do_step(k * 1e-3, 1e-3)
@@ -109,7 +126,7 @@ def test_motor_lag_approaches_the_static_speed_with_its_time_constant():
 
 
 def test_zero_length_step_changes_nothing_and_bad_steps_are_refused():
-    plant = Plant(params_for_preset("best", z0=1.0))
+    plant = Plant(params_for_preset("paper-lag", z0=1.0))
     plant.set_pwm(50000, 50000, 50000, 50000)
     plant.do_step(0.0, 0.01)
     before = plant.get_state()
@@ -158,7 +175,7 @@ def test_restored_state_continues_bit_for_bit(preset):
 
 
 def test_outputs_are_valid_after_reset():
-    plant = Plant(params_for_preset("best", x0=1.0, y0=-2.0, z0=0.5, yaw0=0.3))
+    plant = Plant(params_for_preset("paper-lag", x0=1.0, y0=-2.0, z0=0.5, yaw0=0.3))
     assert (plant.x, plant.y, plant.z) == (1.0, -2.0, 0.5)
     assert plant.yaw == pytest.approx(0.3, abs=1e-15) and plant.roll == 0.0 and plant.pitch == 0.0
     assert plant.vbat == 3.706

@@ -29,7 +29,7 @@ def _fly(
 
 
 def test_hover_at_the_pwm_for_mg_stays_within_the_rounding_bound():
-    plant = Plant(params_for_preset("best", battery="constant", v_constant=3.7, tau_motor=0.0, z0=0.5))
+    plant = Plant(params_for_preset("paper-lag", battery="constant", v_constant=3.7, tau_motor=0.0, z0=0.5))
     # PWM whose eq. (13) speed gives 4 k_t ω² = m g at V = V_nominal, rounded to an integer count
     w_hover = math.sqrt(MASS * G / (4.0 * K_T))
     pwm = round((w_hover * 60.0 / (2.0 * math.pi) - RPM_OFFSET) / RPM_PER_PWM)
@@ -49,7 +49,7 @@ def test_hover_at_the_pwm_for_mg_stays_within_the_rounding_bound():
 
 def test_free_fall_follows_the_parabola_then_rests_on_the_floor():
     z0 = 2.0
-    plant = Plant(params_for_preset("best", z0=z0))  # motors stop at PWM 0
+    plant = Plant(params_for_preset("paper-lag", z0=z0))  # motors stop at PWM 0
     t_floor = math.sqrt(2.0 * z0 / G)
     out = _fly(plant, t_floor + 1.0, ("z", "vz", "x", "roll"))
     t = DT * np.arange(1, len(out["z"]) + 1)
@@ -62,7 +62,13 @@ def test_free_fall_follows_the_parabola_then_rests_on_the_floor():
 
 
 def test_at_rest_on_the_floor_with_motors_off_nothing_moves():
-    for preset in ("best", "paper-text", "paper-simulink"):  # paper presets: 4070 rpm at PWM 0
+    for preset in (
+        "best",
+        "literature",
+        "paper-lag",
+        "paper-text",
+        "paper-simulink",
+    ):  # paper presets: 4070 rpm at PWM 0
         plant = Plant(params_for_preset(preset))
         out = _fly(plant, 2.0, ("x", "y", "z", "vz", "roll", "pitch", "yaw", "p", "q", "r"))
         for name, values in out.items():
@@ -70,7 +76,7 @@ def test_at_rest_on_the_floor_with_motors_off_nothing_moves():
 
 
 def test_takes_off_climbs_and_lands_without_going_through_the_floor():
-    plant = Plant(params_for_preset("best"))
+    plant = Plant(params_for_preset("paper-lag"))
     plant.set_pwm(60000, 60000, 60000, 60000)
     up = _fly(plant, 0.5, ("z",))
     assert up["z"][-1] > 0.1
@@ -85,7 +91,7 @@ def test_takes_off_climbs_and_lands_without_going_through_the_floor():
 
 def test_torque_free_spin_conserves_world_momentum_and_energy():
     w0 = np.array([2.0, -3.0, 5.0])  # rad/s, not along a principal axis of the full inertia matrix
-    params = params_for_preset("best", g=0.0, ground=False, z0=1.0, p0=w0[0], q0=w0[1], r0=w0[2])
+    params = params_for_preset("paper-lag", g=0.0, ground=False, z0=1.0, p0=w0[0], q0=w0[1], r0=w0[2])
     plant = Plant(params)
     eigvecs = np.linalg.eigh(INERTIA)[1]
     assert np.abs(eigvecs.T @ w0 / np.linalg.norm(w0)).max() < 0.99
@@ -130,7 +136,7 @@ def test_more_thrust_on_a_motor_pair_turns_the_way_the_geometry_says(motors, axi
     _, torque = wrench_from_geometry({i: speed_from_pwm(v) for i, v in pwm.items()})
     expected_sign = {"roll": np.sign(torque[0]), "pitch": np.sign(torque[1]), "yaw": np.sign(torque[2])}
     assert expected_sign[axis] > 0  # the statement, checked against the geometry
-    plant = Plant(params_for_preset("best", battery="constant", tau_motor=0.0, ground=False, z0=1.0))
+    plant = Plant(params_for_preset("paper-lag", battery="constant", tau_motor=0.0, ground=False, z0=1.0))
     plant.set_pwm(*(pwm[i] for i in range(1, 5)))
     _fly(plant, 0.1)
     angles = {"roll": plant.roll, "pitch": plant.pitch, "yaw": plant.yaw}

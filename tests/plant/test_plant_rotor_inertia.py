@@ -18,7 +18,7 @@ PWM = 40000
 
 def _yaw_accel_after_spin_up(j_rotor: float, motor: int) -> float:
     p = params_for_preset(
-        "best", g=0.0, ground=False, battery="constant", v_constant=3.7, tau_motor=TAU, j_rotor=j_rotor
+        "paper-lag", g=0.0, ground=False, battery="constant", v_constant=3.7, tau_motor=TAU, j_rotor=j_rotor
     )
     plant = Plant(p)
     pwm = [0, 0, 0, 0]
@@ -30,7 +30,7 @@ def _yaw_accel_after_spin_up(j_rotor: float, motor: int) -> float:
 
 
 def _expected_yaw_accel(sign: float) -> float:
-    p = params_for_preset("best")
+    p = params_for_preset("paper-lag")
     inertia = np.array(p.inertia())
     omega_ss = 2.0 * math.pi / 60.0 * (p.rpm_per_pwm * PWM + p.rpm_offset)  # V = V_nominal
     torque_z = sign * J * omega_ss / TAU  # rotor starts at rest: ω̇(0) = ω_ss / τ, no drag yet
@@ -46,7 +46,7 @@ def test_spinning_up_a_rotor_yaws_the_body_by_its_reaction(motor, sign):
 
 
 def test_best_rotor_inertia_is_the_one_its_lag_implies():
-    p = params_for_preset("best")
+    p = params_for_preset("paper-lag")
     omega_hover = math.sqrt(p.mass * p.g / (4.0 * p.k_t))  # k_t·ω² = m·g/4
     assert p.j_rotor == pytest.approx(2.0 * p.k_q * omega_hover * p.tau_motor, rel=1e-12)
     assert rotor_inertia_from_lag(p) == pytest.approx(1.2188e-7, rel=1e-4)
