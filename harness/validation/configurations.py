@@ -4,8 +4,13 @@
 - firmware-2023.11: the release that most likely flew (harness/data/README.md) + paper-text (the paper's
   text);
 - firmware-2026.08: the current release + paper-text;
-- best: 2023.11 + best (the plant's identified motor lag and its best battery model; every value that differs
-  from the paper's is sourced in crazyflie_plant/params.py, none is tuned on this flight).
+- literature: 2023.11 + literature (issue 11: rotor and parasitic drag, Bitcraze's cubic thrust map and
+  thrust-to-torque ratio, the identified motor lag with the rotor inertia it implies; nothing fitted to a
+  flight);
+- best: 2023.11 + best (literature plus the drag scale and motor lag `cfsim identify` fitted on the first
+  half of this flight and the torque offsets of the log's hover PWM; crazyflie_plant/README.md, "Identified
+  parameters", gives the cross-validated figures);
+- paper-lag: 2023.11 + the previous best plant (paper plant + identified 51 ms lag and its rotor inertia).
 
 The protocol's initial pose is here too: the plant starts at (0, 0, 0.5) m, level and at rest.
 """
@@ -49,28 +54,41 @@ CONFIGURATIONS: dict[str, Configuration] = {
         Configuration(
             "firmware-2026.08", "2026.08", "paper-text", "the current firmware release, paper's text plant"
         ),
-        # best: the identified 51 ms rotor lag and the rotor inertia it implies (crazyflie_plant.params,
-        # rotor_inertia_from_lag). Without that inertia's reaction torque the lagged plant flips under the
-        # 2023.11 controller at the 130 s x+y+z step (docs/investigations/best_motor_lag.md); that finding
-        # stays runnable as "best-no-rotor-inertia".
         Configuration(
-            "best",
+            "literature",
             "2023.11",
-            "best",
-            "2023.11 firmware with the project's best plant: identified 51 ms rotor lag, the rotor inertia "
-            "it implies, rotor stopped at PWM 0",
+            "literature",
+            "2023.11 firmware, literature plant: Förster rotor drag, body drag, Bitcraze cubic thrust map and "
+            "thrust-to-torque ratio, 51 ms rotor lag with its rotor inertia; nothing fitted to a flight",
         ),
         Configuration(
-            "best-no-rotor-inertia",
+            "best",
             "2023.11",
             "best",
-            "the best plant without the rotor inertia's reaction torque (diverges at 130 s)",
+            "2023.11 firmware, best plant: literature + drag scale and rotor lag fitted by cfsim identify on "
+            "this flight's first half, torque offsets from its hover PWM",
+        ),
+        # paper-lag: the identified 51 ms rotor lag and the rotor inertia it implies on the paper's plant
+        # (crazyflie_plant.params, rotor_inertia_from_lag). Without that inertia's reaction torque the
+        # lagged plant flips under the 2023.11 controller at the 130 s x+y+z step
+        # (docs/investigations/best_motor_lag.md); that finding stays runnable as "paper-lag-no-rotor-inertia".
+        Configuration(
+            "paper-lag",
+            "2023.11",
+            "paper-lag",
+            "the previous best: paper plant with the identified 51 ms rotor lag and its rotor inertia",
+        ),
+        Configuration(
+            "paper-lag-no-rotor-inertia",
+            "2023.11",
+            "paper-lag",
+            "paper-lag without the rotor inertia's reaction torque (diverges at 130 s)",
             {"j_rotor": 0.0},
         ),
     )
 }
 # Run by `cfsim validate` without --config; the others are selected by name.
-DEFAULT_CONFIGURATIONS = ("paper", "firmware-2023.11", "firmware-2026.08", "best")
+DEFAULT_CONFIGURATIONS = ("paper", "firmware-2023.11", "firmware-2026.08", "literature", "best")
 
 
 def plant_differences(config: Configuration) -> dict[str, Any]:
