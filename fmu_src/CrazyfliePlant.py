@@ -11,7 +11,7 @@ from typing import Any
 import crazyflie_plant_fmi_glue as glue
 from crazyflie_plant import PRESETS, Plant, params_for_preset
 from crazyflie_plant.io import INPUT_NAMES, SIGNALS
-from crazyflie_plant.params import FIELD_NAMES, FIELD_TYPES, PARAM_DOCS, PARAM_UNITS
+from crazyflie_plant.params import DEFAULT_PRESET, FIELD_NAMES, FIELD_TYPES, PARAM_DOCS, PARAM_UNITS
 
 _KIND = {float: "Real", bool: "Boolean", str: "String"}
 
@@ -25,9 +25,11 @@ class CrazyfliePlant(glue.Slave):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        self.preset = "best"
+        # "best", or "fitted" in an FMU built with `cfsim build --params` (the declared starts are then the
+        # fitted values, and a start value written back selects the fitted preset, not the plain best)
+        self.preset = DEFAULT_PRESET
         self._pwm = [0, 0, 0, 0]
-        self._plant = Plant(params_for_preset("best"))
+        self._plant = Plant(params_for_preset(DEFAULT_PRESET))
         self.add(
             "preset",
             "parameter",
@@ -54,11 +56,11 @@ class CrazyfliePlant(glue.Slave):
         """The value a parameter will have: set explicitly, else the selected preset's."""
         if name in self._explicit:
             return self._explicit[name]
-        return getattr(PRESETS.get(self.preset, PRESETS["best"]), name)
+        return getattr(PRESETS.get(self.preset, PRESETS[DEFAULT_PRESET]), name)
 
     def _set_param(self, name: str, value: Any) -> None:
         if not self.refused_after_init(name):
-            self.remember(name, value, getattr(PRESETS["best"], name))
+            self.remember(name, value, getattr(PRESETS[DEFAULT_PRESET], name))
 
     def _set_preset(self, value: str) -> None:
         if not self.refused_after_init("preset"):

@@ -17,6 +17,7 @@ import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 from xml.etree import ElementTree as ET
 
 from harness.resources import fmu_sources_dir, model_package_dir
@@ -82,7 +83,15 @@ _BASE_UNITS: dict[str, dict[str, str]] = {
     "rad/s/1": {"rad": "1", "s": "-1"},
     "rpm": {"rad": "1", "s": "-1", "factor": "0.10471975511965977"},
     "1/s": {"s": "-1"},
+    "m2": {"m": "2"},
+    "kg/m3": {"kg": "1", "m": "-3"},
+    "kg/rad": {"kg": "1", "rad": "-1"},
+    "N.m": {"kg": "1", "m": "2", "s": "-2"},
+    "W": {"kg": "1", "m": "2", "s": "-3"},
 }
+
+
+FittedPlant = tuple[str, dict[str, Any]]  # (base preset, plant parameter -> value) of a params.json
 
 
 class BuildError(RuntimeError):
@@ -182,10 +191,10 @@ def _pythonfmu_has_binaries() -> bool:
     return (Path(pythonfmu.__file__).parent / "resources" / "binaries").is_dir()
 
 
-def _build_in_subprocess(source: FmuSource, dest: Path) -> Path:
+def _build_in_subprocess(source: FmuSource, dest: Path, fitted: FittedPlant | None = None) -> Path:
     code = (
         "import sys; from pathlib import Path; from harness.build import FMUS, build_fmu; "
-        f"build_fmu(next(s for s in FMUS if s.name == {source.name!r}), Path({str(dest)!r}))"
+        f"build_fmu(next(s for s in FMUS if s.name == {source.name!r}), Path({str(dest)!r}), {fitted!r})"
     )
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -209,21 +218,34 @@ def _write_documentation(source: FmuSource, folder: Path) -> None:
     )
 
 
-def build_fmu(source: FmuSource, dest: Path = DIST) -> Path:
-    """Build one FMU into dest and return its path."""
+def _write_fitted(package: Path, fitted: FittedPlant) -> None:
+    """crazyflie_plant/fitted.py of a `cfsim build --params` plant: its preset "fitted" and default."""
+    base, values = fitted
+    (package / "fitted.py").write_text(
+        '"""Fitted plant parameters (cfsim build --params): the FMU\'s default preset "fitted"."""\n\n'
+        f"FITTED_BASE = {base!r}\nFITTED_VALUES = {dict(values)!r}\n",
+        encoding="utf-8",
+    )
+
+
+def build_fmu(source: FmuSource, dest: Path = DIST, fitted: FittedPlant | None = None) -> Path:
+    """Build one FMU into dest and return its path. fitted: (preset, values) for the plant FMU's default
+    preset "fitted" (cfsim build --params): its declared start values are then the fitted ones."""
     if not source.script_path.exists():
         raise BuildError(f"adapter script missing: {source.script_path.relative_to(REPO)}")
     dest = Path(dest).resolve()
     if not _pythonfmu_has_binaries():
         # A pythonfmu FMU loaded in this process put its bundled pythonfmu copy, which has no wrapper
         # binaries, first on sys.path; building with it would give FMUs without binaries.
-        return _build_in_subprocess(source, dest)
+        return _build_in_subprocess(source, dest, fitted)
     from pythonfmu import FmuBuilder
 
     dest.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="cfsim_build_") as tmp:
         staged = Path(tmp) / "stage"
         project_files = stage(source.script_path, staged, {source.glue: GLUE}, [source.package_path])
+        if fitted is not None and source.package == "crazyflie_plant":
+            _write_fitted(staged / source.package, fitted)
         units = adapter_units(staged / source.script, source.name)
         docs = Path(tmp) / "documentation"
         _write_documentation(source, docs)
@@ -241,11 +263,12 @@ def build_fmu(source: FmuSource, dest: Path = DIST) -> Path:
     return target
 
 
-def build_all(dest: Path | str = DIST) -> list[Path]:
-    """Build every FMU of the project into dest (default dist/), and the SSP system file of the two."""
+def build_all(dest: Path | str = DIST, fitted: FittedPlant | None = None) -> list[Path]:
+    """Build every FMU of the project into dest (default dist/), and the SSP system file of the two;
+    fitted: (preset, values) of a params.json for the plant FMU's defaults."""
     from harness.cosim.ssp import write_system_ssp
 
-    fmus = [build_fmu(source, Path(dest)) for source in FMUS]
+    fmus = [build_fmu(source, Path(dest), fitted) for source in FMUS]
     return fmus + [write_system_ssp(fmus[0], fmus[1], Path(dest))]
 
 

@@ -27,10 +27,20 @@ def _key_values(items: list[str] | None, what: str) -> dict[str, str]:
     return out
 
 
+def _params_file(path: str | None) -> dict[str, Any] | None:
+    """A params.json's {"preset", "release", "values"} (harness.identify.paramsfile), or None."""
+    if not path:
+        return None
+    from harness.identify.paramsfile import read_params
+
+    return read_params(path)
+
+
 def _cmd_build(args: argparse.Namespace) -> int:
     from harness.build import build_all
 
-    for path in build_all(dest=args.out):
+    fitted = _params_file(args.params)
+    for path in build_all(dest=args.out, fitted=(fitted["preset"], fitted["values"]) if fitted else None):
         print(path)
     return 0
 
@@ -38,6 +48,10 @@ def _cmd_build(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     plant_params: dict[str, Any] = _key_values(args.param, "--param")
     ctrl_params: dict[str, Any] = _key_values(args.controller_param, "--controller-param")
+    fitted = _params_file(args.params)
+    if fitted:  # the file's preset and values; --preset, --param and --release still win
+        plant_params = {"preset": fitted["preset"], **fitted["values"], **plant_params}
+        ctrl_params.setdefault("release", fitted["release"] or "2023.11")
     if args.preset:
         plant_params["preset"] = args.preset
     if args.release:
@@ -68,8 +82,14 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from harness.validation.runs import run_validation
     from harness.validation.tables import render
 
+    names = args.config
+    fitted = _params_file(args.params)
+    if fitted:
+        from harness.validation.configurations import add_params_configuration
+
+        names = [*(names or []), add_params_configuration(args.params, fitted)]
     metrics = run_validation(
-        args.config,
+        names,
         log_path=args.log,
         out_dir=args.out,
         path=args.path,
@@ -109,6 +129,12 @@ def _run_bench(argv: list[str]) -> int:
     return int(bench_cosim.main(argv) or 0)
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from harness.identify.command import run
+
+    return run(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from harness.validation.configurations import CONFIGURATIONS
     from harness.validation.runs import DEFAULT_LOG, DEFAULT_OUT, DURATION_MS
@@ -122,6 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--out", "--dest", default="dist", help="output directory (default: dist under the working directory)"
     )
+    p.add_argument("--params", help="params.json (cfsim identify): the plant FMU's default values")
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("run", help="fly a setpoint CSV or flight log (default: the built-in scenario)")
@@ -142,6 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--controller-step", type=float, default=0.001, help="controller communication step (0.001)"
     )
+    p.add_argument("--params", help="params.json (cfsim identify): plant preset, values and release")
     p.add_argument("--out", default="results/run.csv", help="CSV to write (units in <out>.json)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_run)
@@ -167,8 +195,15 @@ def build_parser() -> argparse.ArgumentParser:
         default="m",
         help="direct path only: plant fed integer m1..4 or pwm1..4",
     )
+    p.add_argument("--params", help="params.json (cfsim identify): one more configuration, 'params'")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_validate)
+
+    from harness.identify.command import add_arguments as add_identify_arguments
+
+    p = sub.add_parser("identify", help="fit plant parameters to flight logs (harness.identify)")
+    add_identify_arguments(p)
+    p.set_defaults(func=_cmd_identify)
 
     sub.add_parser("check", help="FMI compliance gate of the FMUs (harness.compliance.gate)", add_help=False)
 

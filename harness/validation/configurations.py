@@ -58,8 +58,8 @@ CONFIGURATIONS: dict[str, Configuration] = {
             "literature",
             "2023.11",
             "literature",
-            "2023.11 firmware, literature plant: Förster rotor drag, body drag, Bitcraze cubic thrust map and "
-            "thrust-to-torque ratio, 51 ms rotor lag with its rotor inertia; nothing fitted to a flight",
+            "2023.11 firmware, literature plant: Förster rotor drag, body drag, Bitcraze cubic thrust map "
+            "and thrust-to-torque ratio, 51 ms rotor lag with its rotor inertia; nothing fitted to a flight",
         ),
         Configuration(
             "best",
@@ -71,7 +71,7 @@ CONFIGURATIONS: dict[str, Configuration] = {
         # paper-lag: the identified 51 ms rotor lag and the rotor inertia it implies on the paper's plant
         # (crazyflie_plant.params, rotor_inertia_from_lag). Without that inertia's reaction torque the
         # lagged plant flips under the 2023.11 controller at the 130 s x+y+z step
-        # (docs/investigations/best_motor_lag.md); that finding stays runnable as "paper-lag-no-rotor-inertia".
+        # (docs/investigations/best_motor_lag.md); that finding stays runnable (paper-lag-no-rotor-inertia).
         Configuration(
             "paper-lag",
             "2023.11",
@@ -89,6 +89,21 @@ CONFIGURATIONS: dict[str, Configuration] = {
 }
 # Run by `cfsim validate` without --config; the others are selected by name.
 DEFAULT_CONFIGURATIONS = ("paper", "firmware-2023.11", "firmware-2026.08", "literature", "best")
+
+
+PARAMS_CONFIGURATION = "params"
+
+
+def add_params_configuration(path: str, fitted: dict[str, Any]) -> str:
+    """Register the configuration of a params.json (`cfsim validate --params`) and return its name."""
+    CONFIGURATIONS[PARAMS_CONFIGURATION] = Configuration(
+        PARAMS_CONFIGURATION,
+        fitted.get("release") or "2023.11",
+        fitted["preset"],
+        f"{fitted['preset']} plant with the values of {path}",
+        dict(fitted["values"]),
+    )
+    return PARAMS_CONFIGURATION
 
 
 def plant_differences(config: Configuration) -> dict[str, Any]:

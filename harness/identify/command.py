@@ -1,0 +1,118 @@
+"""`cfsim identify LOG [LOG ...] --fit NAME[,NAME...] --out params.json`: the command's work and report."""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from harness.identify.fit import Evaluator, cross_validate, fit, rmse
+from harness.identify.paramsfile import write_params
+from harness.identify.problem import START_PROTOCOLS, Flight, Problem
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("logs", nargs="+", help="flight logs (any format harness.validation.logformats reads)")
+    p.add_argument("--fit", required=True, help="comma-separated plant parameters to fit")
+    p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI", help="bounds of one")
+    p.add_argument("--release", default="2023.11", help="controller release (default 2023.11)")
+    p.add_argument("--preset", default="literature", help="plant preset the fit starts from (literature)")
+    p.add_argument("--start", default="paper", choices=START_PROTOCOLS, help="start protocol (paper)")
+    p.add_argument(
+        "--cv", default="auto", choices=("auto", "time-split", "leave-one-out", "none"),
+        help="cross-validation (auto: leave-one-out with several logs, else time-split)",
+    )  # fmt: skip
+    p.add_argument("--max-nfev", type=int, default=8, help="cost evaluations per fit (8)")
+    p.add_argument("--jobs", type=int, default=2, help="processes for the Jacobian's flights (2)")
+    p.add_argument("--strict", action="store_true", help="exit 3 on an unidentifiable parameter")
+    p.add_argument("--out", required=True, help="params.json to write")
+
+
+def _bounds(items: list[str]) -> dict[str, tuple[float, float]]:
+    out = {}
+    for item in items:
+        name, sep, rng = item.partition("=")
+        lo, sep2, hi = rng.partition(":")
+        try:
+            if not (sep and sep2):
+                raise ValueError
+            out[name.strip()] = (float(lo), float(hi))
+        except ValueError:
+            raise ValueError(f"--bounds {item!r}: expected NAME=LO:HI with numbers") from None
+        if not out[name.strip()][0] < out[name.strip()][1]:
+            raise ValueError(f"--bounds {item!r}: LO must be below HI")
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from harness.validation.logformats import read_flight_log
+
+    names = tuple(n.strip() for n in args.fit.split(",") if n.strip())
+    if not names:
+        raise ValueError("--fit names no parameter")
+    flights = [Flight.from_log(read_flight_log(path)) for path in args.logs]
+    problem = Problem(flights, names, args.preset, args.release, args.start, _bounds(args.bounds))
+    out = Path(args.out)
+    if not out.parent.exists():
+        raise ValueError(f"--out {out}: directory {out.parent} does not exist")
+    ev = Evaluator(problem, jobs=args.jobs)
+    try:
+        everything = [np.ones(f.t_ms.size, dtype=bool) for f in flights]
+        result = fit(problem, ev, everything, max_nfev=args.max_nfev, label="all samples")
+        in_sample = rmse(problem, ev.many([result.theta])[0], everything)
+        method = args.cv if args.cv != "auto" else ("leave-one-out" if len(flights) > 1 else "time-split")
+        cv = None if method == "none" else cross_validate(problem, ev, method, args.max_nfev)
+    finally:
+        ev.close()
+    provenance = {
+        "tool": "cfsim identify",
+        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "logs": [str(p) for p in args.logs],
+        "fit": list(names),
+        "bounds": problem.bounds,
+        "start": args.start,
+        "noise_floor": {f.name: dict(zip(f.columns, f.floors.tolist(), strict=True)) for f in flights},
+        "standard_errors": result.se,
+        "standard_errors_inflated": result.se_inflated,
+        "autocorrelation_inflation": result.inflation,
+        "correlation": result.corr,
+        "cost": {"start": result.cost0, "end": result.cost, "evaluations": result.nfev, "flights": ev.runs},
+        "rmse_in_sample": in_sample,
+        "cross_validation": cv,
+        "warnings": result.warnings,
+    }
+    _report(result, in_sample, cv)
+    if result.warnings and args.strict:
+        print("identify: refused (--strict): " + "; ".join(result.warnings), file=sys.stderr)
+        return 3
+    write_params(out, args.preset, args.release, result.values, provenance)
+    print(f"wrote {out}")
+    return 0
+
+
+def _report(result, in_sample: dict[str, float], cv: dict | None) -> None:  # noqa: ANN001
+    print("parameter          value          SE (white)     SE (autocorr.)")
+    for name in result.names:
+        value, se, se_big = result.values[name], result.se[name], result.se_inflated[name]
+        print(f"{name:18s} {value:<14.6g} {se:<14.3g} {se_big:.3g}")
+    if len(result.names) > 1:
+        print("correlation:")
+        for name, row in zip(result.names, result.corr, strict=True):
+            print(f"  {name:18s} " + " ".join(f"{v:+.3f}" for v in row))
+    print("RMSE        " + " ".join(f"{c:>9s}" for c in in_sample))
+    print("in-sample   " + " ".join(f"{_show(c, v):>9s}" for c, v in in_sample.items()))
+    if cv is not None:
+        print(f"{cv['method'][:11]:11s} " + " ".join(f"{_show(c, v):>9s}" for c, v in cv["rmse_cv"].items()))
+    for w in result.warnings:
+        print(f"warning: {w}")
+
+
+def _show(column: str, value: float) -> str:
+    if column.endswith("_m"):
+        return f"{100.0 * value:.3f}cm"
+    if column.endswith("_deg"):
+        return f"{value:.3f}°"
+    return f"{value:.4g}"
