@@ -42,8 +42,8 @@ def write_synthetic_log(path: Path, duration_s: float, truth: dict[str, float], 
     values["j_rotor"] = rotor_inertia_from_lag(params_for_preset("literature", **truth))
     schedule = steps(duration_s)
     plant, ctrl = make_models("literature", "2023.11", {**INITIAL_POSE, **values})
-    result = run_direct(plant, ctrl, schedule, round(duration_s * 1000), record=list(SIM), record_interval_ms=10,
-                        progress=False)  # fmt: skip
+    ms = round(duration_s * 1000)
+    result = run_direct(plant, ctrl, schedule, ms, record=list(SIM), record_interval_ms=10, progress=False)
     assert result.ok, result.message
     floors = noise_floor(read_flight_log(data_file("flight230_validation.csv")))
     rng = np.random.default_rng(seed)
