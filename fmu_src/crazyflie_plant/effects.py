@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 
 from . import ground
 from .battery import Battery, OcvIrBattery
-from .model import Plant, _invert3, check_pwm
+from .model import Plant, check_pwm
 from .params import PlantParams, torque_coefficient
 from .rotors import ROTORS
 from .thrust import steady_speed
@@ -29,17 +30,19 @@ from .thrust import steady_speed
 _ARM_SIGNS = tuple((r.y, -r.x, -r.spin) for r in ROTORS)  # per rotor: τx, τy, τz signs (rotors.py)
 
 
+_HELD = (0.0,) * 13  # the body's rates of change while the floor holds it
+
+
 def _scales(p: PlantParams, kind: str) -> tuple[float, ...]:
     return tuple(getattr(p, f"{kind}_scale_{i}") for i in range(1, 5))
 
 
-def make_stage_derivative(params: PlantParams):  # noqa: ANN201 - a closure over scalars (hot path)
-    """deriv(b1..b4, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1..o4) -> (a, q̇, ω̇, rotor ω̇ ×4, total thrust):
-    b are the steady-state speeds at the stage's voltage, o the rotor states (ignored without lag: ω = b)."""
+def make_stage_derivative(params: PlantParams, rates: Callable):  # noqa: ANN201 - a closure (hot path)
+    """deriv(b1..b4, p, v, q, ω, o1..o4) -> (ṗ = v, v̇, q̇, ω̇, rotor ω̇ ×4, total thrust): b are the steady-state
+    speeds at the stage's voltage, o the rotor states (ignored without lag: ω = b). rates: Plant's rigid-body
+    derivative (thrust along body z, gravity, Euler's equation) from the wrench."""
     p = params
-    ixx, iyy, izz, ixy, ixz, iyz = p.ixx, p.iyy, p.izz, p.ixy, p.ixz, p.iyz
-    j11, j12, j13, j22, j23, j33 = _invert3(p.inertia())
-    inv_m, g, kt, kap, arm = 1.0 / p.mass, p.g, p.k_t, torque_coefficient(p), 0.5 * p.d
+    inv_m, kt, kap, arm = 1.0 / p.mass, p.k_t, torque_coefficient(p), 0.5 * p.d
     kxy = p.k_aero_xy * p.drag_scale * inv_m
     kz = p.k_aero_z * p.drag_scale * inv_m
     cpar = 0.5 * p.rho_air * p.cda * inv_m
@@ -52,7 +55,7 @@ def make_stage_derivative(params: PlantParams):  # noqa: ANN201 - a closure over
     jr = p.j_rotor if lag else 0.0
     drag = kxy != 0.0 or kz != 0.0
 
-    def deriv(b1, b2, b3, b4, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4):  # noqa: ANN001, ANN202
+    def deriv(b1, b2, b3, b4, px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4):  # noqa
         if lag:
             d1, d2, d3, d4 = (
                 (b1 - o1) * inv_tau,
@@ -75,19 +78,18 @@ def make_stage_derivative(params: PlantParams):  # noqa: ANN201 - a closure over
             + z4 * (c4 * w4 + jr * d4)
             + oz
         )
-        inv_n2 = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
-        r13 = 2.0 * (qx * qz + qw * qy) * inv_n2
-        r23 = 2.0 * (qy * qz - qw * qx) * inv_n2
-        r33 = (qw * qw - qx * qx - qy * qy + qz * qz) * inv_n2
-        fm = f * inv_m
-        ax, ay, az = fm * r13, fm * r23, fm * r33 - g
+        ax, ay, az, cw, cx, cy, cz, rp, rq, rr = rates(f, tx, ty, tz, qw, qx, qy, qz, wp, wq, wr)
         if drag:
+            inv_n2 = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)  # R(q) of the unnormalised stage q
             r11 = (qw * qw + qx * qx - qy * qy - qz * qz) * inv_n2
             r12 = 2.0 * (qx * qy - qw * qz) * inv_n2
+            r13 = 2.0 * (qx * qz + qw * qy) * inv_n2
             r21 = 2.0 * (qx * qy + qw * qz) * inv_n2
             r22 = (qw * qw - qx * qx + qy * qy - qz * qz) * inv_n2
+            r23 = 2.0 * (qy * qz - qw * qx) * inv_n2
             r31 = 2.0 * (qx * qz - qw * qy) * inv_n2
             r32 = 2.0 * (qy * qz + qw * qx) * inv_n2
+            r33 = (qw * qw - qx * qx - qy * qy + qz * qz) * inv_n2
             sw = abs(o1) + abs(o2) + abs(o3) + abs(o4)
             fx = -sw * kxy * (r11 * vx + r21 * vy + r31 * vz)
             fy = -sw * kxy * (r12 * vx + r22 * vy + r32 * vz)
@@ -100,23 +102,7 @@ def make_stage_derivative(params: PlantParams):  # noqa: ANN201 - a closure over
             ax -= sp * vx
             ay -= sp * vy
             az -= sp * vz
-        hx = ixx * wp + ixy * wq + ixz * wr
-        hy = ixy * wp + iyy * wq + iyz * wr
-        hz = ixz * wp + iyz * wq + izz * wr
-        ex = tx - (wq * hz - wr * hy)
-        ey = ty - (wr * hx - wp * hz)
-        ez = tz - (wp * hy - wq * hx)
-        return (
-            ax, ay, az,
-            -0.5 * (qx * wp + qy * wq + qz * wr),
-            0.5 * (qw * wp + qy * wr - qz * wq),
-            0.5 * (qw * wq - qx * wr + qz * wp),
-            0.5 * (qw * wr + qx * wq - qy * wp),
-            j11 * ex + j12 * ey + j13 * ez,
-            j12 * ex + j22 * ey + j23 * ez,
-            j13 * ex + j23 * ey + j33 * ez,
-            d1, d2, d3, d4, f,
-        )  # fmt: skip
+        return vx, vy, vz, ax, ay, az, cw, cx, cy, cz, rp, rq, rr, d1, d2, d3, d4, f
 
     return deriv
 
@@ -133,7 +119,6 @@ class EffectsPlant(Plant):
     def _make_battery(self) -> Battery:
         p = self.params
         self._ss = steady_speed(p)
-        self._deriv = make_stage_derivative(p)
         kap = torque_coefficient(p)
         self._power_gains = tuple(kap * s for s in _scales(p, "torque"))
         self._delay = round(p.motor_delay * 1000.0) / 1000.0
@@ -141,6 +126,11 @@ class EffectsPlant(Plant):
         if p.battery != "ocv-ir":
             return super()._make_battery()
         return OcvIrBattery(p.r_internal, p.p_elec_hover, p.v_nominal, hover_shaft_power(p) / p.p_elec_hover)
+
+    def _make_rates(self):  # noqa: ANN202
+        rates = super()._make_rates()
+        self._deriv = make_stage_derivative(self.params, rates)
+        return rates
 
     def reset(self) -> None:
         # Plant.reset goes through set_pwm(0, 0, 0, 0) and the eq. (13) speeds; both are replaced below
@@ -191,76 +181,63 @@ class EffectsPlant(Plant):
         self.omega1, self.omega2, self.omega3, self.omega4 = self._o1, self._o2, self._o3, self._o4
 
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
+        # state y = (p, v, q, ω, rotor speeds); its derivative (v, a, q̇, ω̇, rotor ω̇) from the one stage
+        # derivative. On the floor the body is held (zero body rates of change) while the rotors move.
         deriv, volt, speeds = self._deriv, self._battery.voltage, self._speeds
         weight = self.params.mass * self.params.g
         lag = self._lag
-        px, py, pz, vx, vy, vz = self._px, self._py, self._pz, self._vx, self._vy, self._vz
-        qw, qx, qy, qz, wp, wq, wr = self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr
-        o1, o2, o3, o4 = self._o1, self._o2, self._o3, self._o4
+        y = [self._px, self._py, self._pz, self._vx, self._vy, self._vz,
+             self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,
+             self._o1, self._o2, self._o3, self._o4]  # fmt: skip
         on_ground, has_ground = self._on_ground, self.params.ground
         power = self._shaft_power()
         h2, h6 = 0.5 * dt, dt / 6.0
+
         for k in range(n):
             tk = t + k * dt
-            a1, a2, a3, a4 = speeds(volt(tk, power))
-            b1, b2, b3, b4 = speeds(volt(tk + h2, power))
-            c1, c2, c3, c4 = speeds(volt(tk + dt, power))
-            (A1x, A1y, A1z, C1w, C1x, C1y, C1z, R1p, R1q, R1r, D11, D12, D13, D14, F1) = deriv(
-                a1, a2, a3, a4, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4)  # fmt: skip
-            held = on_ground and F1 <= weight
-            if held:  # the floor holds the body; only the rotors move (as in Plant)
-                A1x = A1y = A1z = C1w = C1x = C1y = C1z = R1p = R1q = R1r = 0.0
-            v2x, v2y, v2z = vx + h2 * A1x, vy + h2 * A1y, vz + h2 * A1z
-            (A2x, A2y, A2z, C2w, C2x, C2y, C2z, R2p, R2q, R2r, D21, D22, D23, D24, _) = deriv(
-                b1, b2, b3, b4, v2x, v2y, v2z,
-                qw + h2 * C1w, qx + h2 * C1x, qy + h2 * C1y, qz + h2 * C1z,
-                wp + h2 * R1p, wq + h2 * R1q, wr + h2 * R1r,
-                o1 + h2 * D11, o2 + h2 * D12, o3 + h2 * D13, o4 + h2 * D14)  # fmt: skip
-            if held:
-                A2x = A2y = A2z = C2w = C2x = C2y = C2z = R2p = R2q = R2r = 0.0
-            v3x, v3y, v3z = vx + h2 * A2x, vy + h2 * A2y, vz + h2 * A2z
-            (A3x, A3y, A3z, C3w, C3x, C3y, C3z, R3p, R3q, R3r, D31, D32, D33, D34, _) = deriv(
-                b1, b2, b3, b4, v3x, v3y, v3z,
-                qw + h2 * C2w, qx + h2 * C2x, qy + h2 * C2y, qz + h2 * C2z,
-                wp + h2 * R2p, wq + h2 * R2q, wr + h2 * R2r,
-                o1 + h2 * D21, o2 + h2 * D22, o3 + h2 * D23, o4 + h2 * D24)  # fmt: skip
-            if held:
-                A3x = A3y = A3z = C3w = C3x = C3y = C3z = R3p = R3q = R3r = 0.0
-            v4x, v4y, v4z = vx + dt * A3x, vy + dt * A3y, vz + dt * A3z
-            (A4x, A4y, A4z, C4w, C4x, C4y, C4z, R4p, R4q, R4r, D41, D42, D43, D44, _) = deriv(
-                c1, c2, c3, c4, v4x, v4y, v4z,
-                qw + dt * C3w, qx + dt * C3x, qy + dt * C3y, qz + dt * C3z,
-                wp + dt * R3p, wq + dt * R3q, wr + dt * R3r,
-                o1 + dt * D31, o2 + dt * D32, o3 + dt * D33, o4 + dt * D34)  # fmt: skip
-            if lag:
-                o1 += h6 * (D11 + 2.0 * (D21 + D31) + D41)
-                o2 += h6 * (D12 + 2.0 * (D22 + D32) + D42)
-                o3 += h6 * (D13 + 2.0 * (D23 + D33) + D43)
-                o4 += h6 * (D14 + 2.0 * (D24 + D34) + D44)
+            sa, sb, sc = speeds(volt(tk, power)), speeds(volt(tk + h2, power)), speeds(volt(tk + dt, power))
+            k1 = deriv(*sa, *y)
+            if on_ground and k1[17] <= weight:
+                # only the rotors move; the body is held (as in Plant), so its rates of change are zero
+                k1 = (*_HELD, *k1[13:17])
+                k2 = (
+                    *_HELD,
+                    *deriv(*sb, *y[:13], *[a + h2 * b for a, b in zip(y[13:], k1[13:17], strict=False)])[
+                        13:17
+                    ],
+                )
+                k3 = (
+                    *_HELD,
+                    *deriv(*sb, *y[:13], *[a + h2 * b for a, b in zip(y[13:], k2[13:17], strict=False)])[
+                        13:17
+                    ],
+                )
+                k4 = (
+                    *_HELD,
+                    *deriv(*sc, *y[:13], *[a + dt * b for a, b in zip(y[13:], k3[13:17], strict=False)])[
+                        13:17
+                    ],
+                )
+                held = True
             else:
-                o1, o2, o3, o4 = c1, c2, c3, c4
+                k2 = deriv(*sb, *[a + h2 * b for a, b in zip(y, k1, strict=False)])
+                k3 = deriv(*sb, *[a + h2 * b for a, b in zip(y, k2, strict=False)])
+                k4 = deriv(*sc, *[a + dt * b for a, b in zip(y, k3, strict=False)])
+                held = False
+            y = [a + h6 * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=False)]
+            if not lag:
+                y[13:17] = sc
             if held:
                 continue
             on_ground = False
-            px += h6 * (vx + 2.0 * (v2x + v3x) + v4x)
-            py += h6 * (vy + 2.0 * (v2y + v3y) + v4y)
-            pz += h6 * (vz + 2.0 * (v2z + v3z) + v4z)
-            vx += h6 * (A1x + 2.0 * (A2x + A3x) + A4x)
-            vy += h6 * (A1y + 2.0 * (A2y + A3y) + A4y)
-            vz += h6 * (A1z + 2.0 * (A2z + A3z) + A4z)
-            wp += h6 * (R1p + 2.0 * (R2p + R3p) + R4p)
-            wq += h6 * (R1q + 2.0 * (R2q + R3q) + R4q)
-            wr += h6 * (R1r + 2.0 * (R2r + R3r) + R4r)
-            qw += h6 * (C1w + 2.0 * (C2w + C3w) + C4w)
-            qx += h6 * (C1x + 2.0 * (C2x + C3x) + C4x)
-            qy += h6 * (C1y + 2.0 * (C2y + C3y) + C4y)
-            qz += h6 * (C1z + 2.0 * (C2z + C3z) + C4z)
+            qw, qx, qy, qz = y[6:10]
             inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-            qw, qx, qy, qz = qw * inv, qx * inv, qy * inv, qz * inv
-            if has_ground and pz < 0.0:
-                pz, vx, vy, vz, wp, wq, wr, (qw, qx, qy, qz) = ground.touchdown(qw, qx, qy, qz)
+            y[6:10] = qw * inv, qx * inv, qy * inv, qz * inv
+            if has_ground and y[2] < 0.0:
+                pz, vx, vy, vz, wp, wq, wr, q = ground.touchdown(*y[6:10])
+                y[2:13] = pz, vx, vy, vz, *q, wp, wq, wr
                 on_ground = True
-        self._px, self._py, self._pz, self._vx, self._vy, self._vz = px, py, pz, vx, vy, vz
-        self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr = qw, qx, qy, qz, wp, wq, wr
-        self._o1, self._o2, self._o3, self._o4 = o1, o2, o3, o4
+        (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
+         self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,
+         self._o1, self._o2, self._o3, self._o4) = y  # fmt: skip
         self._on_ground = on_ground

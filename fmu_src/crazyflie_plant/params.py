@@ -86,13 +86,13 @@ class PlantParams:
     tau_motor: float = _field(
         TAU_MOTOR_IDENTIFIED,
         "s",
-        "identified from the motor logs",
+        "identified from the motor logs (best: cfsim identify on the validation flight)",
         "first-order rotor-speed time constant, 0 = static map",
     )
     j_rotor: float = _field(
         0.0,
         "kg.m2",
-        "best: 2·k_q·ω_hover·tau_motor, the inertia the identified lag implies",
+        "paper-lag, literature, best: 2·κ·ω_hover·tau_motor, the inertia the lag implies",
         "rotor+propeller inertia: reaction yaw torque of accelerating rotors (with tau_motor > 0)",
     )
     battery: str = _field(

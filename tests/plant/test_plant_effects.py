@@ -12,7 +12,7 @@ from plant_support import K_T
 # plant_support puts fmu_src on sys.path in a plain checkout, so it comes first
 # isort: split
 from crazyflie_plant import Plant, params_for_preset
-from crazyflie_plant.effects import EffectsPlant, hover_shaft_power, make_stage_derivative
+from crazyflie_plant.effects import EffectsPlant, hover_shaft_power
 from crazyflie_plant.params import PRESETS
 
 MASS, G = 0.032, 9.81
@@ -59,10 +59,10 @@ def test_parasitic_drag_gives_the_terminal_velocity_of_force_balance():
 
 
 def test_rotor_drag_in_the_plane_is_k_xy_times_rotor_speed_sum_times_velocity():
-    p = params_for_preset("paper-text", k_aero_xy=9.1785e-7, drag_scale=2.0)
-    deriv = make_stage_derivative(p)
+    deriv = Plant(params_for_preset("paper-text", k_aero_xy=9.1785e-7, drag_scale=2.0))._deriv
     w, vx, vy = 1600.0, 1.5, -0.5
-    ax, ay, az = deriv(w, w, w, w, vx, vy, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, w, w, w, w)[:3]
+    state = (0.0, 0.0, 1.0, vx, vy, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, w, w, w, w)
+    ax, ay, az = deriv(w, w, w, w, *state)[3:6]
     drag = 2.0 * 9.1785e-7 * 4.0 * w / MASS
     assert (ax, ay) == pytest.approx((-drag * vx, -drag * vy), rel=1e-12)
     assert az == pytest.approx(4.0 * K_T * w * w / MASS - G, rel=1e-12)
