@@ -208,17 +208,12 @@ LITERATURE = _with_consistent_inertia(
         thrust_to_torque=THRUST_TO_TORQUE_LEGACY,
     )
 )
-# best: literature plus what `cfsim identify` fitted on the first half (t < 115 s) of the paper's validation
-# flight (drag_scale, tau_motor; thrust_to_torque kept at Bitcraze's value because it trades off with the yaw
-# offset, |corr| 0.994), and the torque offsets that balance the plant at the log's mean hover PWM
-# (harness.identify.imbalance). crazyflie_plant/README.md, "Identified parameters".
-BEST_FITTED = {
-    "drag_scale": 2.7185,
-    "tau_motor": 0.08334,
-    "torque_offset_x": -7.76e-5,
-    "torque_offset_y": 1.40e-4,
-    "torque_offset_z": 2.409e-4,
-}
+# best: literature plus what `cfsim identify` fitted on the paper's validation flight (all 230 s, the paper's
+# cold start, controller 2023.11): drag_scale 2.570 ± 0.125 and tau_motor 71.2 ± 3.0 ms (standard errors
+# inflated for the residual's autocorrelation), time-split folds 2.677 / 2.474 and 70.3 / 71.6 ms. J follows
+# from the fitted lag. thrust_to_torque stays Bitcraze's: it trades off with a yaw-torque offset (|corr| 0.99).
+# crazyflie_plant/README.md, "Identified parameters" (the command, the RMSEs, the cross-validation).
+BEST_FITTED = {"drag_scale": 2.5701, "tau_motor": 0.071196}
 
 PRESETS: dict[str, PlantParams] = {
     "paper-simulink": PlantParams(
