@@ -211,7 +211,7 @@ LITERATURE = _with_consistent_inertia(
 # best: literature plus what `cfsim identify` fitted on the paper's validation flight (all 230 s, the paper's
 # cold start, controller 2023.11): drag_scale 2.570 ± 0.125 and tau_motor 71.2 ± 3.0 ms (standard errors
 # inflated for the residual's autocorrelation), time-split folds 2.677 / 2.474 and 70.3 / 71.6 ms. J follows
-# from the fitted lag. thrust_to_torque stays Bitcraze's: it trades off with a yaw-torque offset (|corr| 0.99).
+# from the fitted lag. thrust_to_torque stays Bitcraze's: it trades off with a yaw-torque offset (corr 0.99).
 # crazyflie_plant/README.md, "Identified parameters" (the command, the RMSEs, the cross-validation).
 BEST_FITTED = {"drag_scale": 2.5701, "tau_motor": 0.071196}
 

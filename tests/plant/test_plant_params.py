@@ -37,14 +37,7 @@ def test_presets_follow_the_design_table():
     )  # fmt: skip
     # best = literature + the fitted values only
     fitted = {n for n in FIELD_NAMES if getattr(best, n) != getattr(literature, n)}
-    assert fitted == {
-        "drag_scale",
-        "tau_motor",
-        "j_rotor",
-        "torque_offset_x",
-        "torque_offset_y",
-        "torque_offset_z",
-    }
+    assert fitted == {"drag_scale", "tau_motor", "j_rotor"}
     for p in PRESETS.values():
         assert (p.v_nominal, p.g, p.ground, p.x0, p.y0, p.z0, p.yaw0) == (3.7, 9.81, True, 0, 0, 0, 0)
 
