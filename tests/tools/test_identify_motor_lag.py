@@ -21,7 +21,9 @@ def _synthetic_log(tau: float, seconds: float = 4.0) -> tuple[np.ndarray, np.nda
     pitch = sum(600.0 * np.sin(2.0 * np.pi * f * t) for f in (0.7, 1.9, 3.7, 6.1, 9.3))
     base = 45000.0
     pwm = np.vstack([base - pitch, base + pitch, base + pitch, base - pitch])
-    plant = Plant(params_for_preset("paper-lag", tau_motor=tau, g=0.0, ground=False, z0=1.0, battery="constant"))
+    plant = Plant(
+        params_for_preset("paper-lag", tau_motor=tau, g=0.0, ground=False, z0=1.0, battery="constant")
+    )
     plant.set_pwm(base, base, base, base)
     plant.do_step(0.0, 1.0)  # rotors settle at the base speed, no moment yet
     q = [plant.q]
