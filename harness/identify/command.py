@@ -65,6 +65,9 @@ def run(args: argparse.Namespace) -> int:
         in_sample = rmse(problem, ev.many([result.theta])[0], everything)
         method = args.cv if args.cv != "auto" else ("leave-one-out" if len(flights) > 1 else "time-split")
         cv = None if method == "none" else cross_validate(problem, ev, method, args.max_nfev)
+        if cv is not None:  # a fold whose values diverge on the full flight is a warning about the fit
+            result.warnings += [f"cross-validation fold {i + 1}: {w}" for i, fold in enumerate(cv["folds"])
+                                for w in fold["warnings"] if "diverges" in w]  # fmt: skip
     finally:
         ev.close()
     provenance = {

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from harness.identify.problem import Problem
+from harness.identify.problem import DIVERGED_RESIDUAL, Problem
 
 DIFF_STEP = 0.03
 CORR_LIMIT = 0.95
@@ -169,6 +169,13 @@ def _statistics(problem: Problem, ev: Evaluator, select: list[np.ndarray], res: 
                 f"{name}: poorly identified (standard error {se[j] * inflation * scale[j]:.3g} exceeds "
                 f"the value {res.x[j] * scale[j]:.3g})"
             )
+    lo, hi = problem.theta_bounds()
+    for j, name in enumerate(names):
+        if np.isclose(res.x[j], lo[j], rtol=1e-6, atol=1e-12) or np.isclose(
+            res.x[j], hi[j], rtol=1e-6, atol=1e-12
+        ):
+            warnings.append(f"{name}: at its bound {res.x[j] * scale[j]:.6g}; widen --bounds or fix it")
+    warnings += diverged(problem, mats)
     for a in range(n):
         for b in range(a + 1, n):
             if abs(corr[a, b]) > CORR_LIMIT:
@@ -181,6 +188,16 @@ def _statistics(problem: Problem, ev: Evaluator, select: list[np.ndarray], res: 
         {nm: float(se[j] * scale[j] * inflation) for j, nm in enumerate(names)},
         inflation, corr, cost0, float(res.cost), int(res.nfev), str(res.message), warnings,
     )  # fmt: skip
+
+
+def diverged(problem: Problem, mats: list[np.ndarray]) -> list[str]:
+    """Warnings for the flights whose simulation with these values stopped early (diverged)."""
+    out = []
+    for flight, mat in zip(problem.flights, mats, strict=True):
+        bad = np.nonzero(np.all(mat == DIVERGED_RESIDUAL, axis=1))[0]
+        if bad.size:
+            out.append(f"{flight.name}: the fitted plant diverges at t = {flight.t_ms[bad[0]] / 1000:.2f} s")
+    return out
 
 
 def rmse(problem: Problem, mats: list[np.ndarray], select: list[np.ndarray]) -> dict[str, float]:
@@ -225,7 +242,8 @@ def cross_validate(problem: Problem, ev: Evaluator, method: str, max_nfev: int) 
         for k in range(nflights):
             scored[k][test[k]] = mats[k][test[k]]
             insample[k][train[k]] = mats[k][train[k]]
-        folds.append({"values": part.values, "se_inflated": part.se_inflated, "cost": part.cost})
+        folds.append({"values": part.values, "se_inflated": part.se_inflated, "cost": part.cost,
+                      "warnings": part.warnings})  # fmt: skip
     covered = [np.ones(f.t_ms.size, dtype=bool) for f in problem.flights]
     out = {"method": method, "folds": folds, "rmse_cv": rmse(problem, scored, covered)}
     if method == "time-split":

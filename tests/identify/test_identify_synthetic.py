@@ -9,7 +9,7 @@ import pytest
 from synthetic import write_synthetic_log
 
 from harness.cli import main
-from harness.identify.fit import Evaluator, fit
+from harness.identify.fit import Evaluator, diverged, fit
 from harness.identify.problem import Flight, Problem
 from harness.validation.logformats import read_flight_log
 
@@ -86,3 +86,12 @@ def test_cfsim_identify_end_to_end_with_time_split_cross_validation(tmp_path):
     for col in ("x_m", "y_m", "z_m"):
         assert doc["provenance"]["rmse_in_sample"][col] == pytest.approx(floor[col], rel=0.15)
         assert cv["rmse_cv"][col] == pytest.approx(floor[col], rel=0.15)
+
+
+def test_values_whose_flight_diverges_are_reported(log16):
+    problem = _problem(log16, ("tau_motor",))
+    # a 0.4 s rotor lag: the controller cannot hold the vehicle, the flight stops early
+    mats = [problem.simulate(np.array([0.4 / problem.scales[0]]), 0)]
+    (warning,) = diverged(problem, mats)
+    assert "diverges at t =" in warning
+    assert diverged(problem, [problem.simulate(problem.theta0(), 0)]) == []
