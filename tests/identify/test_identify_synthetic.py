@@ -70,7 +70,7 @@ def test_bad_identify_arguments_are_clear_errors(log16, tmp_path, capsys):
 @pytest.mark.slow
 def test_cfsim_identify_end_to_end_with_time_split_cross_validation(tmp_path):
     log = tmp_path / "synthetic32.csv"
-    write_synthetic_log(log, 32.0, TRUTH, seed=3)
+    injected = write_synthetic_log(log, 32.0, TRUTH, seed=3)  # the noise added: the real log's floor
     out = tmp_path / "params.json"
     argv = ["identify", str(log), "--fit", "drag_scale,tau_motor", "--out", str(out)]
     argv += ["--bounds", "drag_scale=0:6", "--bounds", "tau_motor=0.005:0.2"]
@@ -81,11 +81,10 @@ def test_cfsim_identify_end_to_end_with_time_split_cross_validation(tmp_path):
     assert abs(doc["values"]["tau_motor"] - 0.040) < 0.005
     cv = doc["provenance"]["cross_validation"]
     assert cv["method"] == "time-split" and len(cv["folds"]) == 2
-    floor = doc["provenance"]["noise_floor"][log.name]
-    # a correct model leaves the noise: RMSE at the floor, in and out of sample
-    for col in ("x_m", "y_m", "z_m"):
-        assert doc["provenance"]["rmse_in_sample"][col] == pytest.approx(floor[col], rel=0.15)
-        assert cv["rmse_cv"][col] == pytest.approx(floor[col], rel=0.15)
+    # a correct model leaves only the noise: RMSE at the injected noise, in and out of sample
+    for col in ("x_m", "y_m", "z_m", "roll_deg", "pitch_deg"):
+        assert doc["provenance"]["rmse_in_sample"][col] == pytest.approx(injected[col], rel=0.05)
+        assert cv["rmse_cv"][col] == pytest.approx(injected[col], rel=0.05)
 
 
 def test_values_whose_flight_diverges_are_reported(log16):
