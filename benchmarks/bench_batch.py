@@ -33,7 +33,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 DEFAULT_JSON = REPO / "results" / "bench" / "bench_batch.json"
-CONFIGS = {"firmware-2023.11": ("2023.11", "paper-text"), "best": ("2023.11", "best")}
+CONFIGS = {"firmware-2023.11": ("2023.11", "paper-text"), "paper-lag": ("2023.11", "paper-lag")}
 LANES = (1, 64, 1024, 4096)
 FLIGHT_S = 230.0
 TARGET_RTF = 1000.0

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from crazyflie_plant.params import params_for_preset
+from crazyflie_plant.params import effects_on, params_for_preset
 
 from harness.batch.metrics import LogTarget, Metrics
 from harness.batch.plant import BatchPlant, PlantKind
@@ -40,7 +40,7 @@ class LaneConfig:
 
     setpoints: SetpointSchedule | tuple
     duration_ms: int
-    preset: str = "best"
+    preset: str = "paper-text"
     release: str = "2026.08"
     plant: dict[str, Any] = field(default_factory=dict)
     controller: dict[str, float] = field(default_factory=dict)
@@ -275,6 +275,14 @@ def run_batch(
             p = cache[key] = params_for_preset(c.preset, **c.plant)
         except TypeError:  # an unhashable override value: validated (and rejected) below
             p = params_for_preset(c.preset, **c.plant)
+        if effects_on(p):
+            # the lanes carry only the paper plant's physics; drag, the cubic map and the other effects of
+            # the literature/best presets would be silently left out
+            raise ValueError(
+                f"config {i} ({c.label or c.preset}): the batched engine models the paper-simulink, "
+                "paper-text and paper-lag plants only; this one has effects on (drag, thrust map, imbalance, "
+                "delay or ocv-ir battery): fly it through the FMUs or harness.cosim.inprocess"
+            )
         params.append(p)
         groups.setdefault((c.release, PlantKind.of(p), c.pwm_source), []).append(i)
     out: list[LaneResult | None] = [None] * len(configs)

@@ -70,7 +70,7 @@ def test_a_diverging_lane_stops_alone() -> None:
         LaneConfig(
             schedule,
             1500,
-            "best",
+            "paper-lag",
             "2026.08",
             {**INITIAL_POSE, "p0": 0.3},
             {"pid_rate.roll_kp": kp},
@@ -90,7 +90,7 @@ def test_a_diverging_lane_stops_alone() -> None:
 
 def test_lanes_of_different_kinds_come_back_in_order() -> None:
     schedule, _ = load_setpoints(DEFAULT_LOG)
-    kinds = [("paper-text", "2023.11"), ("paper-simulink", "seed-simulink"), ("best", "2026.08")]
+    kinds = [("paper-text", "2023.11"), ("paper-simulink", "seed-simulink"), ("paper-lag", "2026.08")]
     lanes = [
         LaneConfig(schedule, 300 + 100 * i, p, r, dict(INITIAL_POSE), label=f"{p}/{r}")
         for i, (p, r) in enumerate(kinds * 2)
@@ -149,3 +149,10 @@ def test_rmse_wraps_the_yaw_error() -> None:
     metrics = Metrics(1, LogTarget(log))
     metrics.sample(0, plant, np.zeros((1, 4), dtype=np.int64))
     assert metrics.lane(0)["rmse"]["yaw_deg"] == pytest.approx(2.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("preset", ["literature", "best"])
+def test_a_plant_with_effects_the_lanes_do_not_model_is_refused(log, preset) -> None:
+    lane = LaneConfig(schedule_from_table(log, "log"), 100, preset, "2023.11", dict(INITIAL_POSE))
+    with pytest.raises(ValueError, match="effects on"):
+        run_batch([lane])

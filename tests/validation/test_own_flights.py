@@ -234,6 +234,7 @@ def _interrupt_validate(tmp_path: Path, jobs: int, wait_for: str, duration: int)
            "--quiet"]  # fmt: skip
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
+
     # the recorder streams a flight to a hidden temporary name and renames it when the flight ends
     def started() -> bool:
         return (out / wait_for).exists() or any(out.glob(f".{wait_for}.*.tmp"))
