@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import subprocess
 import sys
@@ -302,13 +303,21 @@ def _child(fmu: str, case: str, unzip_dir: str) -> None:
         call = f"fmi2DoStep (after {call} returned {STATUS[status]})"
         status = host.step()
     note = ""
-    # A host carries on after a refused call: terminate and free must still work.
-    for fn in (host.slave.terminate, host.slave.freeInstance):
-        try:
-            fn()
-        except Exception as exc:  # the status is reported, the host survives
-            note = f"{fn.__name__} afterwards: {exc}"
-    print(json.dumps({"call": call, "status": status, "messages": host.messages, "note": note}))
+    if status == 4:
+        # After fmi2Fatal no FMI function may be called on the instance (FMI 2.0 §2.1.3), and a pythonfmu
+        # instance that raised can take the interpreter down at its next garbage collection: report and leave
+        # without tearing anything down, as harness.cosim.fmi does.
+        note = "no terminate/free after fmi2Fatal"
+    else:
+        # A host carries on after a refused call: terminate and free must still work.
+        for fn in (host.slave.terminate, host.slave.freeInstance):
+            try:
+                fn()
+            except Exception as exc:  # the status is reported, the host survives
+                note = f"{fn.__name__} afterwards: {exc}"
+    print(json.dumps({"call": call, "status": status, "messages": host.messages, "note": note}), flush=True)
+    if status == 4:
+        os._exit(0)
 
 
 # ---------------------------------------------------------------- parent side

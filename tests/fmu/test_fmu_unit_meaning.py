@@ -57,6 +57,19 @@ QUANTITY = {
     **dict.fromkeys(("omega1", "omega2", "omega3", "omega4", "rpm_per_pwm", "rpm_offset"), ANGULAR_VELOCITY),
     **dict.fromkeys(("vbat", "v_nominal", "v_constant"), VOLTAGE),
     "mass": MASS,
+    # the plant effects (crazyflie_plant/effects.py): rotor drag per rad/s of rotor speed per m/s of airspeed,
+    # drag area, air density, yaw torque per thrust, imbalance torques, delay, battery resistance and power
+    **dict.fromkeys(("k_aero_xy", "k_aero_z"), {"kg": 1, "rad": -1}),
+    "cda": {"m": 2},
+    "rho_air": {"kg": 1, "m": -3},
+    "thrust_to_torque": LENGTH,
+    **dict.fromkeys(("torque_offset_x", "torque_offset_y", "torque_offset_z"), {"kg": 1, "m": 2, "s": -2}),
+    "motor_delay": TIME,
+    "r_internal": {"kg": 1, "m": 2, "s": -3, "A": -2},
+    "p_elec_hover": {"kg": 1, "m": 2, "s": -3},
+    **dict.fromkeys(
+        ("drag_scale", *(f"{k}_scale_{i}" for k in ("thrust", "torque") for i in range(1, 5))), ONE
+    ),
     **dict.fromkeys(("ixx", "iyy", "izz", "ixy", "ixz", "iyz", "j_rotor"), INERTIA),
     **dict.fromkeys(("tau_motor", "dt_max"), TIME),
     "k_t": {"kg": 1, "m": 1, "rad": -2},  # N per (rad/s)^2

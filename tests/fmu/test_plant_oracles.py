@@ -64,7 +64,7 @@ def test_thrust_scales_with_the_battery_voltage_over_nominal(preset, volts):
 
 @pytest.mark.parametrize("volts", [3.0, 4.2])
 def test_lagged_rotor_speed_settles_to_the_voltage_scaled_map(volts):
-    params = params_for_preset("best", z0=1000.0, battery="constant", v_constant=volts)
+    params = params_for_preset("paper-lag", z0=1000.0, battery="constant", v_constant=volts)
     plant = Plant(params)
     _fly(plant, 40000, 1.5)  # 1.5 s = 29 lag time constants of 0.051 s: settled to e^-29
     w = _omega(params, 40000, volts)
