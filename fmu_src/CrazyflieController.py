@@ -1,6 +1,6 @@
 """pythonfmu adapter of the Crazyflie 2.1 firmware twin (FMI 2.0 co-simulation): tables of crazyflie_twin,
 forwarded. Interface: crazyflie_twin/io.py (signals) and params.py (firmware parameters); behaviour:
-FIRMWARE_SPEC.md; plumbing: fmi_glue.py, shipped inside this FMU as crazyflie_twin_fmi_glue (PythonFMU #228).
+docs/FIRMWARE.md; plumbing: fmi_glue.py, shipped inside this FMU as crazyflie_twin_fmi_glue (PythonFMU #228).
 """
 
 from __future__ import annotations

@@ -35,7 +35,7 @@ class CrazyfliePlant(glue.Slave):
             "preset",
             "parameter",
             "String",
-            "plant preset: " + ", ".join(PRESETS) + " (DESIGN.md, Plant presets)",
+            "plant preset: " + ", ".join(PRESETS) + " (docs/ARCHITECTURE.md, Plant presets)",
             variability="fixed",
             getter=lambda: self.preset,
             setter=self._set_preset,

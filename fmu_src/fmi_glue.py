@@ -14,7 +14,7 @@ supplies tables and a few hooks: ``configure`` (exitInitializationMode), ``step`
 
 The build ships this file inside each FMU under a module name of that FMU's own (harness/build.py): two
 FMUs in one Python process share ``sys.modules``, so a module both shipped under one name would be loaded
-once, from whichever FMU came first (PythonFMU #228, FMI_NOTES.md).
+once, from whichever FMU came first (PythonFMU #228, docs/FMI_NOTES.md).
 """
 
 from __future__ import annotations

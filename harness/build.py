@@ -1,8 +1,8 @@
 """Build the pythonfmu adapters in fmu_src/ into FMI 2.0 co-simulation FMUs in dist/.
 
 pythonfmu 0.7.0 writes a modelDescription that fmpy's validator rejects and that FMI masters misread
-(FMI_NOTES.md): no units, no output dependencies. This module is the one place that fixes the XML for
-both FMUs, so the adapters stay a plain table of variables (STYLE.md, Reference-FMUs).
+(docs/FMI_NOTES.md): no units, no output dependencies. This module is the one place that fixes the XML for
+both FMUs, so the adapters stay a plain table of variables (docs/CONTRIBUTING.md, Reference-FMUs).
 """
 
 from __future__ import annotations

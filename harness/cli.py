@@ -1,6 +1,6 @@
 """`cfsim`: build the FMUs, fly a flight, run the validation, check compliance, benchmark.
 
-Each sub-command is a thin shell over one function (STYLE.md, the fmpy example):
+Each sub-command is a thin shell over one function (docs/CONTRIBUTING.md, the fmpy example):
 build -> harness.build.build_all, run -> harness.run.run_flight, validate ->
 harness.validation.runs.run_validation, check -> harness.compliance.gate.main, bench ->
 benchmarks.bench_cosim.main. FMUs that run, validate and check build themselves go to the cache directory

@@ -1,4 +1,5 @@
-"""`run_flight`: the one obvious entry point (STYLE.md): two FMUs, a setpoint source, options -> result.
+"""`run_flight`: the one obvious entry point (docs/CONTRIBUTING.md): two FMUs, a setpoint source, options ->
+result.
 
 Defaults make a first run work from a fresh install: the project's FMUs (built into the cache directory of
 harness.resources when missing or stale), the built-in scenario, 1 ms communication steps, 100 Hz recording.

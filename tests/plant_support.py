@@ -1,6 +1,7 @@
 """Shared helpers of the plant tests: import path and the physics the tests recompute independently.
 
-The expected values here are written from the paper's formulas and the DESIGN.md conventions, not taken
+The expected values here are written from the paper's formulas and the docs/ARCHITECTURE.md conventions, not
+taken
 from crazyflie_plant.
 """
 
@@ -18,7 +19,7 @@ try:
 except ModuleNotFoundError:  # running from a plain checkout
     sys.path.insert(0, str(REPO / "fmu_src"))
 
-# The paper's Table 1 (SEED_SIMULINK.md §3), Iyy corrected.
+# The paper's Table 1 (docs/SEED_MODEL.md §3), Iyy corrected.
 MASS = 0.032
 G = 9.81
 D = 0.065
@@ -29,7 +30,8 @@ INERTIA = 1e-6 * np.array(
 )
 RPM_PER_PWM, RPM_OFFSET, V_NOMINAL = 0.2685, 4070.3, 3.7
 
-# DESIGN.md: M1 front-right, M2 rear-right, M3 rear-left, M4 front-left (body x forward, y left), at
+# docs/ARCHITECTURE.md: M1 front-right, M2 rear-right, M3 rear-left, M4 front-left (body x forward, y left),
+# at
 # (±d/2, ±d/2); M1 and M3 spin counter-clockwise seen from above, so their drag torque on the body is -z.
 MOTOR_XY = {1: (D / 2, -D / 2), 2: (-D / 2, -D / 2), 3: (-D / 2, D / 2), 4: (D / 2, D / 2)}
 MOTOR_DRAG_SIGN = {1: -1.0, 2: 1.0, 3: -1.0, 4: 1.0}

@@ -1,4 +1,4 @@
-"""Feed the firmware test vectors (tests/data/test_vectors, FIRMWARE_SPEC.md §15) through a controller twin
+"""Feed the firmware test vectors (tests/data/test_vectors, docs/FIRMWARE.md §15) through a controller twin
 and compare every output column bitwise.
 """
 

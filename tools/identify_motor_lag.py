@@ -38,7 +38,7 @@ import numpy as np
 from crazyflie_plant.params import PRESETS
 
 FS = 1000.0  # Hz, grid of the prediction
-GYRO_LPF_HZ = 80.0  # firmware gyro filter cutoff (FIRMWARE_SPEC.md: lpf2p 1 kHz / 80 Hz)
+GYRO_LPF_HZ = 80.0  # firmware gyro filter cutoff (docs/FIRMWARE.md: lpf2p 1 kHz / 80 Hz)
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 Sources: the paper's eq. (12), a 5th-order polynomial fit of V(t) from a full-discharge hover,
 V = -2.555e-12 t^5 + 2.028e-9 t^4 - 6.315e-7 t^3 + 9.654e-5 t^2 - 0.008303 t + 3.706 (t in s), and the
 double exponential V = 0.1299 e^(-0.08559 t) + 3.631 e^(-0.0004562 t) that the paper's Simulink run used
-(SEED_SIMULINK.md §5, §7.7). Both are functions of time only.
+(docs/SEED_MODEL.md §5, §7.7). Both are functions of time only.
 
 Every model has the same interface, `voltage(t, load_power)` plus `advance`/state hooks, so a load-dependent
 model (open-circuit voltage of the state of charge minus current times internal resistance) can be added as

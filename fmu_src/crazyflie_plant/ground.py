@@ -1,6 +1,6 @@
 """The floor at z = 0: a unilateral, perfectly inelastic contact with static friction.
 
-Model (a project choice; the paper's model has no ground, SEED_SIMULINK.md §3): while the vehicle rests on
+Model (a project choice; the paper's model has no ground, docs/SEED_MODEL.md §3): while the vehicle rests on
 the floor its state is frozen (no jitter, no drift) and only the rotors spin up; it lifts off at the first
 substep whose total thrust exceeds m·g. A substep that ends below z = 0 ends at z = 0 at rest, levelled
 with its yaw kept (the legs stop the fall and the vehicle settles flat). The vehicle therefore never goes

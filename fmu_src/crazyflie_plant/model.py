@@ -1,10 +1,10 @@
 """The Crazyflie 2.1 plant: 6-DOF rigid body, four rotors, battery and floor, in plain Python floats.
 
-Facts: the paper's eqs. (2), (6)-(13) and Table 1 (SEED_SIMULINK.md §3, params.py, rotors.py,
+Facts: the paper's eqs. (2), (6)-(13) and Table 1 (docs/SEED_MODEL.md §3, params.py, rotors.py,
 battery.py). Equations:
 - rotation: Euler's equation ω̇ = I⁻¹(τ − ω × Iω) with the full inertia matrix;
 - attitude: q̇ = ½ q ⊗ (0, ω), integrated with the rest by classical RK4 and renormalised after each substep
-  ("quaternion-rk4"), or the seed model's own update (SEED_SIMULINK.md §7.6, "seed-per-ms");
+  ("quaternion-rk4"), or the seed model's own update (docs/SEED_MODEL.md §7.6, "seed-per-ms");
 - translation (eqs. 8-11): v̇ = R(q)·(0, 0, ΣT/m) − (0, 0, g), ṗ = v, world frame NWU;
 - rotors: ω_ss = eq. (13)·V/V_nominal, optionally through a first-order lag of time constant tau_motor;
 - floor (ground.py): a unilateral contact at z = 0 that holds the vehicle at rest until thrust exceeds mg.
@@ -318,7 +318,7 @@ class Plant:
         self._on_ground = on_ground
 
     def _run_seed(self, t: float, dt: float, n: int) -> None:
-        """SEED_SIMULINK.md §7.6: ω, v, p by RK4; q_k = q_{k-1} ⊗ exp(ω(end)·dt) once per substep.
+        """docs/SEED_MODEL.md §7.6: ω, v, p by RK4; q_k = q_{k-1} ⊗ exp(ω(end)·dt) once per substep.
 
         Within a substep the thrust direction uses q_{k-1} advanced by the stage's own rate over the time
         since the substep start, as the seed's Memory-block update does at the solver's minor steps.

@@ -2,7 +2,7 @@
 
 Sources:
 - "Table 1": Table 1 of the paper "Development of a high-fidelity simulation environment for a Crazyflie2.1
-  quadcopter", as used by its Simulink model (SEED_SIMULINK.md §3), with Iyy = 16.655602e-6 (the table
+  quadcopter", as used by its Simulink model (docs/SEED_MODEL.md §3), with Iyy = 16.655602e-6 (the table
   misprints 16.55602e-6; the model files hold 16.655602e-6).
 - "eq. (13)": the paper's PWM-to-rotor-speed map rpm = 0.2685·PWM + 4070.3, scaled by V/3.7.
 - "eq. (12)" and the double exponential: the paper's battery models (battery.py).
@@ -16,7 +16,7 @@ Sources:
   hover electrical power and the pack's internal resistance.
 - "cfsim identify": fitted to the paper's validation flight by `cfsim identify` (harness/identify; the fit,
   its standard errors and cross-validation are in crazyflie_plant/README.md, "Identified parameters").
-- Presets: DESIGN.md, "Plant presets".
+- Presets: docs/ARCHITECTURE.md, "Plant presets".
 """
 
 from __future__ import annotations
@@ -55,8 +55,10 @@ class PlantParams:
     printed, not the products of inertia -∫xy dm."""
 
     mass: float = _field(0.032, "kg", "Table 1", "vehicle mass")
-    g: float = _field(9.81, "m/s2", "DESIGN.md (9.81 in all presets)", "gravitational acceleration")
-    d: float = _field(0.065, "m", "Table 1, SEED_SIMULINK.md §3", "adjacent-motor distance, moment arm d/2")
+    g: float = _field(
+        9.81, "m/s2", "docs/ARCHITECTURE.md (9.81 in all presets)", "gravitational acceleration"
+    )
+    d: float = _field(0.065, "m", "Table 1, docs/SEED_MODEL.md §3", "adjacent-motor distance, moment arm d/2")
     k_t: float = _field(
         2.87993e-8, "N.s2/rad2", "Table 1 (3.1582e-10 N/rpm²)", "thrust coefficient F = k_t·ω²"
     )
@@ -81,7 +83,7 @@ class PlantParams:
         3.7, "V", "eq. (13), paper's run", "voltage divisor of the speed map, ω scales with V/v_nominal"
     )
     motor_stops_at_zero: bool = _field(
-        True, None, "DESIGN.md", "true: PWM 0 stops the rotor; false: the affine map's 4070.3 rpm"
+        True, None, "docs/ARCHITECTURE.md", "true: PWM 0 stops the rotor; false: the affine map's 4070.3 rpm"
     )
     tau_motor: float = _field(
         TAU_MOTOR_IDENTIFIED,
@@ -106,9 +108,11 @@ class PlantParams:
         "quaternion-rk4",
         None,
         "",
-        "attitude update: quaternion-rk4 (accurate) or seed-per-ms (SEED_SIMULINK.md §7.6)",
+        "attitude update: quaternion-rk4 (accurate) or seed-per-ms (docs/SEED_MODEL.md §7.6)",
     )
-    ground: bool = _field(True, None, "DESIGN.md", "floor at z = 0; false only for free-flight tests")
+    ground: bool = _field(
+        True, None, "docs/ARCHITECTURE.md", "floor at z = 0; false only for free-flight tests"
+    )
     x0: float = _field(0.0, "m", "", "initial position x, world NWU")
     y0: float = _field(0.0, "m", "", "initial position y, world NWU")
     z0: float = _field(0.0, "m", "", "initial height z, world NWU (0 = on the floor)")

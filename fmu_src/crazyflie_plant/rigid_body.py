@@ -1,8 +1,9 @@
 """Quaternion and attitude helpers of the rigid-body model (outside the per-substep hot path).
 
-Conventions (DESIGN.md): world NWU, body x forward / y left / z up, quaternion (w, x, y, z) body to world,
+Conventions (docs/ARCHITECTURE.md): world NWU, body x forward / y left / z up, quaternion (w, x, y, z) body
+to world,
 ZYX Euler angles, right-handed, so pitch > 0 is nose down. Euler extraction as the paper's model does it
-(SEED_SIMULINK.md §3): roll = atan2(R32, R33), pitch = -asin(R31), yaw = atan2(R21, R11).
+(docs/SEED_MODEL.md §3): roll = atan2(R32, R33), pitch = -asin(R31), yaw = atan2(R21, R11).
 """
 
 from __future__ import annotations

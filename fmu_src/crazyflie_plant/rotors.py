@@ -1,7 +1,8 @@
 """The four Crazyflie rotors: their geometry as data, and the body wrench they produce.
 
 Sources: the paper's eq. (13), rpm = 0.2685·PWM + 4070.3, ω = rpm·2π/60 · V/3.7; F_i = k_t ω_i² and
-Q_i = k_q ω_i² (Table 1); the body moments of eqs. (6)-(7) with the firmware's motor numbering (DESIGN.md).
+Q_i = k_q ω_i² (Table 1); the body moments of eqs. (6)-(7) with the firmware's motor numbering
+(docs/ARCHITECTURE.md).
 
 ``ROTORS`` is the one home of the geometry: each rotor's position in the body frame (x forward, y left) in
 units of the moment arm d/2, and its spin seen from above. The moments follow from it: τx = Σ y_i·T_i,

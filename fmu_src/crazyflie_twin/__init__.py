@@ -1,8 +1,9 @@
 """Crazyflie 2.1 firmware twin: the stock PID stabilizer path, from raw gyro to motor PWM, in Python.
 
 One module per firmware source file (pid.c -> pid.py, filter.c -> filter.py, ...), float32 arithmetic in the
-firmware's order of evaluation for releases 2023.11 and 2026.08 (FIRMWARE_SPEC.md), plus the `seed-simulink`
-profile of the paper's Simulink controller (SEED_SIMULINK.md), which is not the firmware. Imports no FMI code.
+firmware's order of evaluation for releases 2023.11 and 2026.08 (docs/FIRMWARE.md), plus the `seed-simulink`
+profile of the paper's Simulink controller (docs/SEED_MODEL.md), which is not the firmware. Imports no FMI
+code.
 """
 
 from .params import PARAMETER_NAMES, PARAMETERS, parameter_defaults

@@ -1,10 +1,10 @@
 """Attitude and rate PIDs (src/modules/src/controller/attitude_pid_controller.c).
 
-Gains, limits and dt from FIRMWARE_SPEC.md §5 and §16.2; arithmetic from §16.5. The attitude PIDs map deg to
+Gains, limits and dt from docs/FIRMWARE.md §5 and §16.2; arithmetic from §16.5. The attitude PIDs map deg to
 deg/s, the rate PIDs map deg/s to int16 "PWM difference" counts. Releases differ only in the yaw handling:
 2023.11 wraps the yaw error outside the PID and injects it (pidSetError), so D acts on the wrapped error;
 2026.08 calls the PID with isYawAngle and D acts on the wrapped change of the measured yaw. The seed-simulink
-profile casts with floor and saturates to [-32768, 32767] (SEED_SIMULINK.md §7.4).
+profile casts with floor and saturates to [-32768, 32767] (docs/SEED_MODEL.md §7.4).
 """
 
 from __future__ import annotations

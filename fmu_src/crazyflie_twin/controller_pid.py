@@ -1,13 +1,13 @@
 """The PID controller's top level (src/modules/src/controller/controller_pid.c): controllerPid and its resets.
 
-Order per call, FIRMWARE_SPEC.md §3 and §16.7: (2026.08) reinitialise on a setpoint-mode change; on attitude
+Order per call, docs/FIRMWARE.md §3 and §16.7: (2026.08) reinitialise on a setpoint-mode change; on attitude
 ticks the yaw setpoint; on position ticks the position/velocity controller; on attitude ticks the manual
 overrides, the attitude PIDs, the rate PIDs and the int16 outputs (yaw negated); every tick control.thrust =
 actuatorThrust and, if that is exactly 0, the zero-thrust reset.
 
 Gates: RATE_DO_EXECUTE(rate, step) is step % (1000 / rate) == 0 with step starting at 1, so attitude runs on
 even steps and position on multiples of 10. The seed-simulink profile has zero-offset sample phases instead
-(step - 1, SEED_SIMULINK.md §7.2) and no resets at all.
+(step - 1, docs/SEED_MODEL.md §7.2) and no resets at all.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The 2-pole Butterworth low-pass of the firmware (src/utils/src/filter.c: lpf2pInit, lpf2pApply).
 
 Bilinear design with Q = 1/sqrt(2), direct form II, zero initial state; arithmetic and constants as in
-FIRMWARE_SPEC.md §7 and §16.3. In float32 the coefficient design must call glibc's tanf (libm.py): numpy's tan
+docs/FIRMWARE.md §7 and §16.3. In float32 the coefficient design must call glibc's tanf (libm.py): numpy's tan
 gives other bits for 1000/80, which changes 93 % of the filtered gyro samples.
 """
 

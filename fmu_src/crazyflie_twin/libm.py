@@ -2,7 +2,7 @@
 
 The host-built firmware that produced the test vectors calls glibc's `tanf` (lpf2pInit), `sinf`/`cosf` (merged
 into `sincosf` by gcc; glibc gives the same bits) in the position controller and `cbrtf` in the 2026.08
-battery compensation (FIRMWARE_SPEC.md §16.10). numpy's float32 versions differ by an ulp on 11-38 % of
+battery compensation (docs/FIRMWARE.md §16.10). numpy's float32 versions differ by an ulp on 11-38 % of
 arguments, so these are called through ctypes. §16.10 also gives a fingerprint that tells glibc 2.36 apart
 from numpy.
 """
@@ -55,7 +55,7 @@ def from_bits(b: int) -> np.float32:
     return f32(struct.unpack("<f", struct.pack("<I", b))[0])
 
 
-# (function, argument bits, glibc 2.36 result bits), FIRMWARE_SPEC.md §16.10.
+# (function, argument bits, glibc 2.36 result bits), docs/FIRMWARE.md §16.10.
 FINGERPRINT = (
     ("tanf", 0x3E80ADFD, 0x3E837592),
     ("sinf", 0x3E896BC3, 0x3E87C6E6),

@@ -1,12 +1,12 @@
 """Battery compensation of the motor commands (src/drivers/src/motors.c motorsCompensateBatteryVoltage).
 
-Per release (FIRMWARE_SPEC.md §9, §14 item 7, §16.9):
+Per release (docs/FIRMWARE.md §9, §14 item 7, §16.9):
 * 2026.08 (since 2025.09): invert the cubic thrust(u) = c0 + c1 u + c2 u^2 + c3 u^3 with Cardano's formula for
   the per-motor thrust F = cmd/65535 * THRUST_MAX, and return 65535 * (u / v); commands below THRUST_MIN (cmd
   < 7000 for the 2.1+ set) and v < 2 V give 0. The coefficient sets are those of platform_defaults_cf2.h.
 * 2023.11 (up to 2025.02): a quadratic in grams, g = cmd/65536 * 60, V = -0.0006239 g^2 + 0.088 g, return
   65535 * (V / v); v < 2 V returns the command unchanged.
-* seed-simulink (SEED_SIMULINK.md §2; not the firmware): the 2023.11 quadratic in double, saturated to [0,
+* seed-simulink (docs/SEED_MODEL.md §2; not the firmware): the 2023.11 quadratic in double, saturated to [0,
   65535]. The folded float32 constants follow gcc's left-to-right folding (§16.9 table).
 """
 

@@ -1,7 +1,7 @@
 """The controller's tunable firmware parameters, named as the Crazyflie client shows them, and defaults.
 
 Names follow the firmware's PARAM groups `pid_attitude`, `pid_rate` (attitude_pid_controller.c), `posCtlPid`
-and `velCtlPid` (position_controller_pid.c). Default values are the CF2 platform defaults of FIRMWARE_SPEC.md
+and `velCtlPid` (position_controller_pid.c). Default values are the CF2 platform defaults of docs/FIRMWARE.md
 §4, §5 and §11, identical in 2023.11 and 2026.08; a profile's parameter_overrides (profiles.py) change a
 release's defaults (the seed-simulink yaw-rate Ki). Values are given as the C literals (doubles); the twin
 rounds them to the profile's number type, as the firmware stores a double macro in a float field.

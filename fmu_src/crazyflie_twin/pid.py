@@ -1,11 +1,11 @@
 """The firmware's discrete PID (src/utils/src/pid.c, pid.h): pidInit, pidReset, pidUpdate.
 
-Order of operations and types follow FIRMWARE_SPEC.md §6 and §16.4: the output is (((0 + outP) + outD) + outI)
+Order of operations and types follow docs/FIRMWARE.md §6 and §16.4: the output is (((0 + outP) + outD) + outI)
 + outFF, then the output clamp. Two behaviours depend on the profile:
 * the D term: on the measurement, -(m - prev)/dt with the yaw wrap inside (2024.10 and later, and the seed),
   or on the error, (e - prevError)/dt (2023.11 and earlier, whose third argument is `updateError`);
 * the integral limit: the firmware clamps the `integ` state; the paper's Simulink model saturates the
-  integrator's output and leaves the state free (SEED_SIMULINK.md §7.1).
+  integrator's output and leaves the state free (docs/SEED_MODEL.md §7.1).
 """
 
 from __future__ import annotations

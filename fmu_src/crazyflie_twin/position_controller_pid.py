@@ -1,6 +1,6 @@
 """Position and velocity PIDs (src/modules/src/controller/position_controller_pid.c).
 
-Gains and limits from FIRMWARE_SPEC.md §4 and the posCtlPid/velCtlPid parameters; arithmetic from §16.6.
+Gains and limits from docs/FIRMWARE.md §4 and the posCtlPid/velCtlPid parameters; arithmetic from §16.6.
 Position and the xy velocities are rotated into the body-yaw frame with the *measured* yaw (one glibc sincosf,
 here sinf and cosf, which give the same bits). The position PIDs run only in modeAbs; the velocity PIDs on
 every position tick whatever the modes. No anti-windup beyond iLimit 5000 on the integral. The lpf2p(100, 20)

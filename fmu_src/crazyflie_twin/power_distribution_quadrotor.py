@@ -1,11 +1,11 @@
 """Motor mixing and capping (src/modules/src/power_distribution_quadrotor.c), the same in 2023.11 and 2026.08.
 
 powerDistributionLegacy: quad-X mixer, roll and pitch halved and truncated to int16, each motor summed in
-float32 left to right and truncated to int32 (FIRMWARE_SPEC.md §8, §16.8). powerDistributionCap: on the
+float32 left to right and truncated to int32 (docs/FIRMWARE.md §8, §16.8). powerDistributionCap: on the
 battery-compensated values, subtract the excess over 65535 from all four motors, raise anything below
 idleThrust (0 on CF2) to it, store as uint16.
 
-The seed-simulink mixer (SEED_SIMULINK.md §2, §7.4; not the firmware) halves with floor, sums in double and
+The seed-simulink mixer (docs/SEED_MODEL.md §2, §7.4; not the firmware) halves with floor, sums in double and
 does not clamp; its compensated output is saturated to [0, 65535] instead of capped.
 """
 

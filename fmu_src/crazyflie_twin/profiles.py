@@ -1,7 +1,9 @@
 """Release profiles: the few behaviours that differ between the firmware releases and the paper's model.
 
-One code path runs every profile; this module is the one place where they differ (DESIGN.md "Release
-differences are data, not forks"). Facts: FIRMWARE_SPEC.md §12 and §14 (2023.11 vs 2026.08), SEED_SIMULINK.md
+One code path runs every profile; this module is the one place where they differ (docs/ARCHITECTURE.md
+"Release
+differences are data, not forks"). Facts: docs/FIRMWARE.md §12 and §14 (2023.11 vs 2026.08),
+docs/SEED_MODEL.md
 §2, §4, §7 (seed-simulink).
 
 `seed-simulink` is NOT the firmware. It is the controller of the paper's Simulink model (lukejrichardson/
@@ -38,7 +40,7 @@ class Profile:
     seed_motor_path: bool  # seed: mixer in double at attitude hits, saturation [0, 65535], no cap
     vz_output_limit: float  # (65535 div 2) / 1000 in the firmware; 65535 / 2 / 1000 in the seed
     # roll/pitch in rate mode: 2023.11 resets that axis's attitude PID on every attitude tick
-    # (FIRMWARE_SPEC.md §14); 2026.08 and the seed only override the rate setpoint
+    # (docs/FIRMWARE.md §14); 2026.08 and the seed only override the rate setpoint
     velocity_mode_resets_attitude_pid: bool
     # defaults that differ from params.py's platform defaults, as (parameter name, value) pairs
     parameter_overrides: tuple[tuple[str, float], ...] = ()
@@ -98,13 +100,13 @@ PROFILES: dict[str, Profile] = {
         seed_motor_path=True,
         vz_output_limit=65535 / 2 / 1000,
         velocity_mode_resets_attitude_pid=False,
-        parameter_overrides=(("pid_rate.yaw_ki", 16.67),),  # the model's yaw-rate Ki (SEED_SIMULINK.md §2)
+        parameter_overrides=(("pid_rate.yaw_ki", 16.67),),  # the model's yaw-rate Ki (docs/SEED_MODEL.md §2)
     ),
 }
 
 DEFAULT_RELEASE = "2026.08"
 
-# Thrust-curve coefficients of platform_defaults_cf2.h (FIRMWARE_SPEC.md §9): c0..c3, THRUST_MIN, THRUST_MAX.
+# Thrust-curve coefficients of platform_defaults_cf2.h (docs/FIRMWARE.md §9): c0..c3, THRUST_MIN, THRUST_MAX.
 PROPELLERS: dict[str, tuple[float, float, float, float, float, float]] = {
     "2.1+": (
         -0.02476537915958403,

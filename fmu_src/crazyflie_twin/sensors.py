@@ -1,10 +1,10 @@
 """The gyro path of the sensor driver (src/hal/src/sensors_bmi088_bmp3xx.c), and the paper's stand-in for it.
 
-Firmware (FIRMWARE_SPEC.md §10, §16.3): each axis in deg/s goes through lpf2p(1000 Hz, 80 Hz), initialised
+Firmware (docs/FIRMWARE.md §10, §16.3): each axis in deg/s goes through lpf2p(1000 Hz, 80 Hz), initialised
 once at start-up with a zero state and never reset; the result is sensorData.gyro. The BMI088's on-chip 116 Hz
 bandwidth is upstream of this and is the plant's business.
 
-seed-simulink (SEED_SIMULINK.md §4, §7.3; not the firmware): the paper's "116 Hz" block is the discrete
+seed-simulink (docs/SEED_MODEL.md §4, §7.3; not the firmware): the paper's "116 Hz" block is the discrete
 transfer function (1 - a) / (z + a) with a = exp(-2*pi*116/1000): y[k] = (1 - a) x[k], x[k+1] = -a x[k] +
 u[k]. It is not a low-pass: its DC gain is (1 - a)/(1 + a) = 0.349 and its gain at 500 Hz is 1.
 """

@@ -1,12 +1,12 @@
 """The 1 kHz stabilizer tick (src/modules/src/stabilizer.c), from raw gyro, state, setpoint and battery
 voltage to motor PWM.
 
-One tick, FIRMWARE_SPEC.md §1 and §16: sensorsAcquire (the driver's gyro filter), the state estimate (here the
+One tick, docs/FIRMWARE.md §1 and §16: sensorsAcquire (the driver's gyro filter), the state estimate (here the
 input state converted to firmware units, §16.1: degrees in double then rounded to float32, legacy pitch sign),
 the commander's setpoint (absolute position mode, or the null setpoint when `sp_active` is false),
 controllerPid, then controlMotors: powerDistribution, batteryCompensation (with the 2026.08 supply-voltage
 low-pass), powerDistributionCap and the 16-bit ratios that `motor.m1..m4` log. Time: tick n runs at t = (n -
-1) ms; do_step(t, h) runs the ticks with round(t/1 ms) <= n - 1 < round((t + h)/1 ms) (DESIGN.md).
+1) ms; do_step(t, h) runs the ticks with round(t/1 ms) <= n - 1 < round((t + h)/1 ms) (docs/ARCHITECTURE.md).
 
 Releases are chosen by name ("2023.11", "2026.08", or "seed-simulink" for the paper's Simulink controller,
 which is not the firmware; see profiles.py).
@@ -152,7 +152,7 @@ class Stabilizer:
     # -- stepping -------------------------------------------------------------------------------------------
 
     def do_step(self, t: float, h: float) -> int:
-        """Run the ticks of [t, t + h) (DESIGN.md rule); returns how many ran.
+        """Run the ticks of [t, t + h) (docs/ARCHITECTURE.md rule); returns how many ran.
 
         Communication points are rounded to whole milliseconds. When a step starts where the previous one
         ended, to within one tick, it starts exactly there, so that each tick runs once even when t and the
@@ -177,7 +177,7 @@ class Stabilizer:
 
         # All inputs are rounded to the number type at once (one numpy conversion is cheaper than 17 scalar
         # ones):
-        # degrees in double, then float32 (FIRMWARE_SPEC.md §16.1). The legacy pitch is -(pitch * RAD2DEG).
+        # degrees in double, then float32 (docs/FIRMWARE.md §16.1). The legacy pitch is -(pitch * RAD2DEG).
         raw = (
             self.p * RAD2DEG, self.q * RAD2DEG, self.r * RAD2DEG,
             self.roll * RAD2DEG, -(self.pitch * RAD2DEG), self.yaw * RAD2DEG,

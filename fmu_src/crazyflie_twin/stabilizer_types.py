@@ -2,7 +2,7 @@
 
 Only the fields on the PID path are kept: setpoint_t (modes, position, attitude, rates, velocity, thrust),
 state_t (attitude in deg with the legacy pitch sign, position, velocity), sensorData_t (filtered gyro, deg/s)
-and control_t (int16 roll/pitch/yaw, float thrust). Units and conventions: FIRMWARE_SPEC.md §2.
+and control_t (int16 roll/pitch/yaw, float thrust). Units and conventions: docs/FIRMWARE.md §2.
 """
 
 from __future__ import annotations

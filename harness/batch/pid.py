@@ -16,7 +16,7 @@ from harness.batch.vlibm import vlibm
 
 FLT_MAX = np.float32(3.4028235e38)
 PI_F32_BITS = 0x40490FDB
-K2C_F32_BITS = 0x3FB504F3  # 2.0f * cosf(M_PI_F / 4.0f), folded by gcc (FIRMWARE_SPEC.md §16.3)
+K2C_F32_BITS = 0x3FB504F3  # 2.0f * cosf(M_PI_F / 4.0f), folded by gcc (docs/FIRMWARE.md §16.3)
 
 
 def f32_from_bits(b: int) -> np.float32:

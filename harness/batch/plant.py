@@ -360,7 +360,7 @@ class BatchPlant(Lanes):
             setattr(self, name, value)
 
     def _run_seed(self, t: float, dt: float, n: int) -> None:
-        """SEED_SIMULINK.md §7.6 as crazyflie_plant.model.Plant._run_seed, per lane."""
+        """docs/SEED_MODEL.md §7.6 as crazyflie_plant.model.Plant._run_seed, per lane."""
         inv_vn, kt, kq, arm, weight, lag, inv_tau, base, h2, h6 = self._step_constants(dt)
         f0, tx0, ty0, tz0 = self.wrench0
 

@@ -1,6 +1,6 @@
 """The FMUs in a host that is not Python: a minimal C importer (fixture_sources/c_host/fmi2_host.c).
 
-FMI tools written in C or C++ load a pythonfmu FMU only when libpython is preloaded (FMI_NOTES.md,
+FMI tools written in C or C++ load a pythonfmu FMU only when libpython is preloaded (docs/FMI_NOTES.md,
 PythonFMU issue 202): the wrapper leaves Python's symbols undefined. The embedded interpreter then needs
 its standard library (PYTHONHOME, when the prefix cannot be derived from the host executable, as with
 pyenv builds) and the packages the model imports (PYTHONPATH reaching numpy). This check compiles the host

@@ -1,6 +1,6 @@
 """A plain fmpy closed loop of a plant FMU and a controller FMU, in the two stepping orders the gate compares.
 
-- "gauss-seidel" is the project master's order (DESIGN.md, "The master and the main job"): at each
+- "gauss-seidel" is the project master's order (docs/ARCHITECTURE.md, "The master and the main job"): at each
   communication point t the controller reads the plant outputs at t and steps over [t, t+h); its PWM is then
   applied to the plant over the same [t, t+h).
 - "jacobi" is what libcosim's fixed-step algorithm and `fmpy.ssp.simulate_ssp` do: both FMUs step from t

@@ -7,7 +7,7 @@ the misuse the child still calls fmi2Terminate and fmi2FreeInstance, as a host w
 
 Statuses that count as refusal: fmi2Error and fmi2Fatal for every call; for fmi2DoStep also fmi2Discard,
 the co-simulation status for "this step was not computed" (FMI 2.0, section 4.2.3), and the only
-non-fatal refusal a pythonfmu do_step can give (FMI_NOTES.md). A pythonfmu setter or
+non-fatal refusal a pythonfmu do_step can give (docs/FMI_NOTES.md). A pythonfmu setter or
 exitInitializationMode cannot return fmi2Error at all: only raising refuses the call (fmi2Fatal), and a
 raise inside pythonfmu 0.7.0 corrupts a Python host's interpreter (measured here: segfaults at the next
 garbage collection). So where such a call returns fmi2OK, the case passes only if the FMU logged the error

@@ -1,6 +1,6 @@
 """The FMI 2.0 calling sequence exercised through fmpy, on one FMU at a time.
 
-Checks (FMI 2.0 standard, section 4.2.4 state machine of a co-simulation slave; FMI_NOTES.md):
+Checks (FMI 2.0 standard, section 4.2.4 state machine of a co-simulation slave; docs/FMI_NOTES.md):
 - instantiate -> setupExperiment -> enter/exitInitializationMode -> doStep... -> terminate -> freeInstance,
   20 times in one process, each cycle giving the same outputs;
 - fmi2Reset followed by a second run gives outputs identical to the first;

@@ -1,7 +1,7 @@
 """Static compliance checks of FMU archives: what can be read from the zip without running the FMU.
 
-Rules from the FMI 2.0 standard (units, variability, ModelStructure), DESIGN.md ("The FMU interface
-contract", "Unique module names inside FMUs") and FMI_NOTES.md (PythonFMU issue 228: two FMUs that ship a
+Rules from the FMI 2.0 standard (units, variability, ModelStructure), docs/ARCHITECTURE.md ("The FMU interface
+contract", "Unique module names inside FMUs") and docs/FMI_NOTES.md (PythonFMU issue 228: two FMUs that ship a
 module of the same name collide in one process).
 """
 
@@ -18,7 +18,7 @@ from fmpy.validation import validate_fmu
 from harness.compliance.result import CheckResult
 
 PYTHONFMU_RUNTIME = "pythonfmu"
-TICK_S = 1e-3  # the firmware's stabilizer period; DESIGN.md "Time"
+TICK_S = 1e-3  # the firmware's stabilizer period; docs/ARCHITECTURE.md "Time"
 
 
 def _md_root(fmu: Path) -> ET.Element:

@@ -4,7 +4,8 @@
   stay within the one-step-delay bound (harness.compliance.masters) of the project's fmpy master
   (harness.cosim.fmi.Master, Gauss-Seidel order).
 - dist/CrazyflieSystem.ssp holds both FMUs and their connections; fmpy.ssp.simulate_ssp and libcosim's SSP
-  loader fly it with no setpoint source connected, so the controller's start values (DESIGN.md) must make
+  loader fly it with no setpoint source connected, so the controller's start values (docs/ARCHITECTURE.md)
+  must make
   the vehicle take off and hover at 0.5 m; both differ from our master by the Jacobi delay only.
 - The C fixture plant (not pythonfmu) flies with our controller in the project master, path swapped only;
   its renamed variant flies through an SSP mapping; a controller missing one input is refused before the
@@ -34,7 +35,7 @@ from harness.compliance.result import CheckResult
 STEP = 1e-3
 FLIGHT_S = 20.0
 SSP_FLIGHT_S = 10.0
-HOVER_Z = 0.5  # m, the controller's start-value setpoint (DESIGN.md)
+HOVER_Z = 0.5  # m, the controller's start-value setpoint (docs/ARCHITECTURE.md)
 HOVER_TOL = 0.02  # m: settled hover, the scale of the paper's position RMSE (2 cm)
 POSE = ("x", "y", "z", "roll", "pitch", "yaw")
 START_SETPOINT = "the start-value setpoint held by the master"

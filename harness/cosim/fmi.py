@@ -4,7 +4,8 @@ The tick schedule is harness.cosim.loop's; this module loads and checks the FMUs
 between them and turns FMI error statuses into a clean stop.
 
 Per tick only the loop's signals cross the FMI boundary (13 plant outputs, 4 PWM values), through fmpy's raw
-ctypes functions with value-reference and value arrays allocated once (FMI_NOTES.md, "Cost per call"). Extra
+ctypes functions with value-reference and value arrays allocated once (docs/FMI_NOTES.md, "Cost per call").
+Extra
 recorded variables are read only on record ticks.
 
 Integer <-> Real connections (only through a mapping) convert explicitly: Integer -> Real is exact;

@@ -6,7 +6,7 @@ and the FMI path give bit-identical results. It is the fast path for tests and t
 only).
 
 `pwm_source="pwm"` feeds the plant the seed-simulink profile's unquantised pwm1..pwm4 instead of the integer
-m1..m4 (SEED_SIMULINK.md §7.5: the seed model never quantises PWM); the FMU interface carries integers only.
+m1..m4 (docs/SEED_MODEL.md §7.5: the seed model never quantises PWM); the FMU interface carries integers only.
 """
 
 from __future__ import annotations

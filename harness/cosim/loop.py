@@ -1,6 +1,7 @@
 """The tick schedule of the closed loop, written once; the FMI master and the in-process path are backends.
 
-Loop order, from DESIGN.md ("The master and the main job") and FIRMWARE_SPEC.md §1: the loop ticks at 1 ms,
+Loop order, from docs/ARCHITECTURE.md ("The master and the main job") and docs/FIRMWARE.md §1: the loop ticks
+at 1 ms,
 the stabilizer period, with time an integer count of milliseconds. At each tick t:
 
 1. the setpoint held at t (zero-order hold, SetpointSchedule.at) is applied to the controller when it
@@ -32,7 +33,7 @@ from harness.cosim.recorder import Recorder
 from harness.cosim.setpoints import Setpoint, SetpointSchedule
 
 # Divergence limits: no Crazyflie flies upside down under the stock PID (tilt is clamped to 20 deg,
-# FIRMWARE_SPEC.md §4), and none is faster than 20 m/s (the stock PID limits speed to 1.1 m/s).
+# docs/FIRMWARE.md §4), and none is faster than 20 m/s (the stock PID limits speed to 1.1 m/s).
 MAX_TILT_RAD = math.pi / 2
 MAX_SPEED = 20.0  # m/s
 

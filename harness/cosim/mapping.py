@@ -1,4 +1,5 @@
-"""Mappings that connect FMUs whose variable names differ from the contract (DESIGN.md, "Same-named output and
+"""Mappings that connect FMUs whose variable names differ from the contract (docs/ARCHITECTURE.md,
+"Same-named output and
 input are connected by default ... Otherwise it needs a mapping").
 
 Two forms:

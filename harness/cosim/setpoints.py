@@ -1,8 +1,10 @@
 """Setpoint schedules: a time series of absolute position setpoints, zero-order held by the master.
 
-A schedule is a list of change points at whole milliseconds; between them the last value holds (DESIGN.md,
+A schedule is a list of change points at whole milliseconds; between them the last value holds
+(docs/ARCHITECTURE.md,
 "The master": the log's 100 Hz setpoints are zero-order held). `active` False is the commander's null setpoint
-(motors off, DESIGN.md controller table); before the first row there is no setpoint: `sp_active` is False.
+(motors off, docs/ARCHITECTURE.md controller table); before the first row there is no setpoint: `sp_active`
+is False.
 """
 
 from __future__ import annotations
@@ -74,7 +76,7 @@ class HeldSetpoint:
 
 
 def _to_ms(t_s: float) -> int:
-    # Rounding to whole milliseconds makes 0.01-s log times exact tick times (DESIGN.md, "Time").
+    # Rounding to whole milliseconds makes 0.01-s log times exact tick times (docs/ARCHITECTURE.md, "Time").
     return round(t_s * 1000.0)
 
 

@@ -8,7 +8,7 @@ replace their start values (sp_active = true, setpoint (0, 0, 0.5) m) and the sy
 
 Facts from the SSP 1.0 standard (Modelica Association, 2019): namespaces `ssd`/`ssc`, the
 `application/x-fmu-sharedlibrary` component type, connector kinds and the `Connection` attributes.
-The default connections are DESIGN.md's "same-named output and input are connected" rule, over the
+The default connections are docs/ARCHITECTURE.md's "same-named output and input are connected" rule, over the
 loop signals that harness.cosim.interface derives from the FMUs' io tables.
 """
 
@@ -34,7 +34,7 @@ SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 # Element and attribute names as OMSimulator writes them in its exported SSDs.
 OMS_NS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
 OMS_ANNOTATION_TYPE = "org.openmodelica"
-STEP_SIZE_S = 0.001  # the loop's 1 ms tick (DESIGN.md)
+STEP_SIZE_S = 0.001  # the loop's 1 ms tick (docs/ARCHITECTURE.md)
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 
 PLANT = "plant"

@@ -1,6 +1,7 @@
-"""The validation configurations: each a controller release and a plant preset (DESIGN.md "Plant presets").
+"""The validation configurations: each a controller release and a plant preset (docs/ARCHITECTURE.md "Plant
+presets").
 
-- paper: seed-simulink + paper-simulink, the model state that printed Table 3 (SEED_SIMULINK.md §7);
+- paper: seed-simulink + paper-simulink, the model state that printed Table 3 (docs/SEED_MODEL.md §7);
 - firmware-2023.11: the release that most likely flew (harness/data/README.md) + paper-text (the paper's
   text);
 - firmware-2026.08: the current release + paper-text;

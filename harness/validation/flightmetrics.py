@@ -11,7 +11,7 @@ The one home of these definitions; a sweep row (harness.sweep) and the validatio
   end (a step that never settles is not "fast").
 - Tilt: the angle between the body z axis and the vertical, cos(tilt) = cos(roll)·cos(pitch) for ZYX Euler.
 - Motor saturation time: time with the setpoint active and any PWM at 0 (idle thrust is 0 on the CF2) or at
-  65535, where powerDistributionCap caps the motors (FIRMWARE_SPEC.md §8).
+  65535, where powerDistributionCap caps the motors (docs/FIRMWARE.md §8).
 - Energy: ∫ V·I dt when the plant offers a battery current; the project's plant has none, so the rotors'
   shaft power k_q·Σ|ω_k|³ is integrated instead (aerodynamic work only: motor and ESC losses are not in the
   model, so this is a lower bound of what the battery gives).

@@ -14,7 +14,7 @@ Formats (docs/OWN_FLIGHTS.md says how to record each):
   rows are grouped by which fields they fill. Columns x_sp_m, y_sp_m, z_sp_m, yaw_sp_deg, if present, are
   the setpoint the script sent and take precedence over the logged targets.
 
-Firmware variables (firmware stabilizer.c, controller_pid.c, pm.c, motors; FIRMWARE_SPEC.md §2 for the signs):
+Firmware variables (firmware stabilizer.c, controller_pid.c, pm.c, motors; docs/FIRMWARE.md §2 for the signs):
 stateEstimate.x/y/z (m), stateEstimate.roll/pitch/yaw or stabilizer.roll/pitch/yaw (deg; pitch in the
 legacy sign, positive nose up, negated here to the project's right-handed pitch_deg), ctrltarget.x/y/z (m,
 the position setpoint), controller.yaw (deg, the PID controller's yaw-angle setpoint), motor.m1..m4 (PWM

@@ -1,7 +1,8 @@
 """The validation run: a flight log replayed through both FMUs (or in-process), scored like Table 3
 of the paper (harness.validation.metrics), for the configurations of harness.validation.configurations.
 
-Protocol (harness/data/README.md, DESIGN.md "The master and the main job"): the logged setpoints at 100 Hz,
+Protocol (harness/data/README.md, docs/ARCHITECTURE.md "The master and the main job"): the logged setpoints
+at 100 Hz,
 zero-order held; the start as the start protocol says (harness.validation.start: `paper` for the paper's
 flight, `log` for any other unless --start says otherwise); simulated time equals log time; samples every
 10 ms from t = 0 to the log's last sample (the paper's flight: to 230.00 s, N = 23001), the sample at t being

@@ -59,7 +59,7 @@ def test_firmware_ranges_dense() -> None:
 
 
 def test_glibc_fingerprint_through_the_shim() -> None:
-    """FIRMWARE_SPEC.md §16.10's fingerprint values (glibc 2.36) come out of the vector calls too."""
+    """docs/FIRMWARE.md §16.10's fingerprint values (glibc 2.36) come out of the vector calls too."""
     lm = vlibm()
     for name, arg, expected in twin_libm.FINGERPRINT:
         x = np.array([arg], dtype=np.uint32).view(np.float32)

@@ -2,7 +2,8 @@
 
 Every case must be refused (an error status, or for a pythonfmu call that cannot return one, a logged error
 and a refused next doStep) with a log message that gives the reason, not just any message. The reasons come
-from the models' parameter checks (DESIGN.md: mass > 0, a positive-definite inertia, the known presets and
+from the models' parameter checks (docs/ARCHITECTURE.md: mass > 0, a positive-definite inertia, the known
+presets and
 releases) and the FMI 2.0 state machine.
 """
 

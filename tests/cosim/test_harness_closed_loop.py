@@ -1,6 +1,6 @@
 """Closed-loop flights through both real FMUs, checked against what physics and the firmware's limits fix.
 
-Limits from FIRMWARE_SPEC.md §4: the position PIDs' output (the velocity setpoint) is capped at 1.1 m/s, the
+Limits from docs/FIRMWARE.md §4: the position PIDs' output (the velocity setpoint) is capped at 1.1 m/s, the
 velocity PIDs' output (the attitude setpoint) at 20 deg per axis. A 1 m step asks for 2 m/s (kp = 2), so the
 velocity cap is reached and the step takes at least 1 m / 1.1 m/s minus what overshoot buys. The flight
 log shows the real vehicle peaking at 1.22 m/s during its x step (finite differences of
@@ -22,8 +22,8 @@ from harness.resources import data_file
 from harness.validation.configurations import INITIAL_POSE
 from harness.validation.logs import load_flight_log
 
-V_CAP = 1.1  # m/s, FIRMWARE_SPEC.md §4
-TILT_CAP = 20.0  # deg per axis, FIRMWARE_SPEC.md §4
+V_CAP = 1.1  # m/s, docs/FIRMWARE.md §4
+TILT_CAP = 20.0  # deg per axis, docs/FIRMWARE.md §4
 
 
 def _window(res, a: float, b: float) -> np.ndarray:
@@ -44,7 +44,7 @@ def log_flight(plant_fmu, controller_fmu):
 def test_hover_height_settles_on_the_setpoint(log_flight):
     _, res = log_flight
     assert res.ok, res.message
-    # The z position PI (kp 2, ki 0.5, FIRMWARE_SPEC.md §4) leaves one slow first-order mode with rate
+    # The z position PI (kp 2, ki 0.5, docs/FIRMWARE.md §4) leaves one slow first-order mode with rate
     # ki/kp = 0.25 /s: after the start transient the error decays like exp(-t/4 s), without oscillating.
     err = res["z"][_window(res, 5.0, 10.0)] - 0.5
     assert abs(err[-1]) < 0.01

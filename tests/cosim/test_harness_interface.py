@@ -1,4 +1,5 @@
-"""The interface check before the first step, and mappings for FMUs whose names differ (DESIGN.md contract).
+"""The interface check before the first step, and mappings for FMUs whose names differ (docs/ARCHITECTURE.md
+contract).
 
 The stand-ins are the compliance fixtures (a C plant and a pythonfmu hover controller); the broken variants
 are the C plant's model description edited one attribute at a time.

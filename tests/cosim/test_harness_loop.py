@@ -1,7 +1,8 @@
 """The one tick schedule (harness.cosim.loop) on stand-in models: what it reads, when, and how a run stops.
 
 The stand-ins are duck-typed models for the in-process backend, so every expected value follows from the
-schedule of DESIGN.md ("The master and the main job") and the divergence limits (attitude within 90 deg),
+schedule of docs/ARCHITECTURE.md ("The master and the main job") and the divergence limits (attitude within
+90 deg),
 not from the models under test.
 """
 

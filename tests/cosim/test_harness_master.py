@@ -1,5 +1,6 @@
 """The master's loop order, timing, recording and clean stops, pinned with probe FMUs whose outputs reveal
-what the master did (tests/fixtures/harness). Expected values follow from DESIGN.md's loop order, not from
+what the master did (tests/fixtures/harness). Expected values follow from docs/ARCHITECTURE.md's loop order,
+not from
 the master's code: at tick t the controller sees the plant output at t and steps over [t, t+h); its PWM then
 drives the plant over [t, t+h)."""
 

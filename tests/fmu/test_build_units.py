@@ -1,4 +1,5 @@
-"""The build step's modelDescription fixes (FMI_NOTES.md): units, dependencies, no continuous Integers."""
+"""The build step's modelDescription fixes (docs/FMI_NOTES.md): units, dependencies, no continuous
+Integers."""
 
 from xml.etree import ElementTree as ET
 

@@ -3,8 +3,9 @@
 A single parameter equal to its declared start selects nothing (tools that write every start back keep the
 preset, tests/fmu/test_fmu_start_values.py); the String parameter `overrides`, which the harness sets with
 every value the user gave, applies after the preset or release whatever the value. Expected values: the
-paper-text preset has no motor lag (tau_motor 0, DESIGN.md, Plant presets) while 0.051 s is the declared
-start (the "best" preset's identified lag); the seed's yaw-rate Ki differs from 16.7 (SEED_SIMULINK.md §2).
+paper-text preset has no motor lag (tau_motor 0, docs/ARCHITECTURE.md, Plant presets) while 0.051 s is the
+declared
+start (the "best" preset's identified lag); the seed's yaw-rate Ki differs from 16.7 (docs/SEED_MODEL.md §2).
 """
 
 from __future__ import annotations

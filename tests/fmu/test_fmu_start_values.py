@@ -1,7 +1,8 @@
 """Importers that write every parameter's declared start value back must not undo a chosen preset/release.
 
 The declared starts are the defaults (plant preset "best", release "2026.08"); the expected values come from
-the paper's presets (DESIGN.md) and the seed's yaw-rate Ki (SEED_SIMULINK.md §2), not from the adapters.
+the paper's presets (docs/ARCHITECTURE.md) and the seed's yaw-rate Ki (docs/SEED_MODEL.md §2), not from the
+adapters.
 """
 
 from fmpy import extract, instantiate_fmu, read_model_description
@@ -35,7 +36,7 @@ def _start_all_then_read(fmu, choose: dict[str, str], read: list[str]) -> dict[s
 
 def test_writing_back_start_values_keeps_the_paper_text_preset(plant_fmu):
     got = _start_all_then_read(plant_fmu, {"preset": "paper-text"}, ["tau_motor", "motor_stops_at_zero"])
-    # paper-text: no motor dynamics, the affine map's 4070 rpm at PWM 0 (DESIGN.md, Plant presets)
+    # paper-text: no motor dynamics, the affine map's 4070 rpm at PWM 0 (docs/ARCHITECTURE.md, Plant presets)
     assert got == {"tau_motor": 0.0, "motor_stops_at_zero": False}
 
 

@@ -1,7 +1,8 @@
 """Units checked for meaning: each Real's declared unit, through its BaseUnit exponents and factor, against
 the physical quantity the variable carries (issue 13, item 7).
 
-The expected quantities are physics, written here from the variables' meaning (DESIGN.md: position in m,
+The expected quantities are physics, written here from the variables' meaning (docs/ARCHITECTURE.md: position
+in m,
 attitude in rad, body rates and rotor speeds as angular velocities, thrust k_t·ω² in N, torque k_q·ω² in
 N·m), not read from the io tables that declare the units. A unit whose dimension is right but whose factor
 is not (rpm for a value held in rad/s) is caught by a value: in hover the four rotors carry the weight,

@@ -5,7 +5,8 @@ Expected values are closed-form solutions, not earlier output of the code:
 - torque-free axisymmetric body (ixx = iyy, no products of inertia, equal rotors so no torque): Euler's
   equations give r = r0 and (p, q) turning at lambda = (izz - ixx)/ixx * r0 (any mechanics text);
 - level free flight with four equal rotors and no lag: vertical acceleration 4 k_t w^2/m - g with
-  w = eq. (13)(PWM) * V/V_nominal (DESIGN.md, rotors), so vz(t) is linear in t; with the first-order lag
+  w = eq. (13)(PWM) * V/V_nominal (docs/ARCHITECTURE.md, rotors), so vz(t) is linear in t; with the
+  first-order lag
   the rotor speed settles to the same w.
 """
 

@@ -23,7 +23,7 @@ from scipy.integrate import solve_ivp
 
 TAU = 0.03  # s, motor lag used in this manoeuvre
 J_ROTOR = 1.2e-7  # kg.m2, rotor inertia: its reaction torque on yaw is part of the manoeuvre
-SPIN = np.array([1.0, -1.0, 1.0, -1.0])  # M1, M3 counter-clockwise seen from above (DESIGN.md)
+SPIN = np.array([1.0, -1.0, 1.0, -1.0])  # M1, M3 counter-clockwise seen from above (docs/ARCHITECTURE.md)
 SEGMENT = 0.02  # s, PWM held per segment (one do_step)
 Z0 = 1.0
 

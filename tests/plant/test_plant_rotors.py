@@ -1,4 +1,5 @@
-"""The rotor table and the one wrench function against r × F and drag reactions of the DESIGN.md layout."""
+"""The rotor table and the one wrench function against r × F and drag reactions of the docs/ARCHITECTURE.md
+layout."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ from crazyflie_plant.rotors import ROTORS, body_wrench, yaw_sums
 
 
 def test_rotor_table_is_the_design_layout():
-    # DESIGN.md: M1 front-right, M2 rear-right, M3 rear-left, M4 front-left; M1 and M3 counter-clockwise
+    # docs/ARCHITECTURE.md: M1 front-right, M2 rear-right, M3 rear-left, M4 front-left; M1 and M3
+    # counter-clockwise
     for i, rotor in enumerate(ROTORS, start=1):
         assert (rotor.x * D / 2, rotor.y * D / 2) == MOTOR_XY[i]
         assert -rotor.spin == MOTOR_DRAG_SIGN[i]  # the drag torque acts against the spin

@@ -23,7 +23,7 @@ def test_local_run_has_one_row_per_flight_in_design_order(local_run):
 
 
 def test_a_roll_rate_loop_without_gain_diverges_and_the_row_says_when_and_why(local_run):
-    """roll_kp = 10 with kd = 0 is a 25th of the firmware's rate gain (FIRMWARE_SPEC.md §5): the y step's roll
+    """roll_kp = 10 with kd = 0 is a 25th of the firmware's rate gain (docs/FIRMWARE.md §5): the y step's roll
     demand is not met and the vehicle rolls over; the stock gains fly the step."""
     _, table = local_run
     row = table.iloc[0]

@@ -1,4 +1,4 @@
-"""Unit tests of the twin's modules against hand-computed cases from FIRMWARE_SPEC.md (§6, §7, §8, §9, §16).
+"""Unit tests of the twin's modules against hand-computed cases from docs/FIRMWARE.md (§6, §7, §8, §9, §16).
 
 Expected values are written out from the spec's formulas in explicit float32 (np.float32) or copied from its
 tables (bit patterns, reference PWM values); none is read back from the code under test.
@@ -284,7 +284,7 @@ def test_cap_angle_refuses_an_angle_it_could_never_wrap() -> None:
 
 @pytest.mark.parametrize(("release", "resets"), [("2023.11", True), ("2026.08", False)])
 def test_roll_and_pitch_in_rate_mode_reset_their_attitude_pid_only_in_2023_11(release, resets) -> None:
-    # FIRMWARE_SPEC.md §14: in rate mode 2023.11 resets that axis's attitude PID every attitude tick; 2026.08
+    # docs/FIRMWARE.md §14: in rate mode 2023.11 resets that axis's attitude PID every attitude tick; 2026.08
     # only overrides the rate setpoint, so its attitude PID keeps integrating the attitude error.
     from crazyflie_twin.controller_pid import ControllerPid
     from crazyflie_twin.params import parameter_defaults

@@ -1,5 +1,6 @@
 """The seed-simulink profile: the paper's Simulink controller, NOT the firmware. No firmware vectors exist for
-it; these tests pin the quirks it reproduces (SEED_SIMULINK.md §2, §4, §7), with expected values computed here
+it; these tests pin the quirks it reproduces (docs/SEED_MODEL.md §2, §4, §7), with expected values computed
+here
 from the documented formulas."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Behaviour of crazyflie_twin.Stabilizer as a whole: configuration errors, parameters, boot state, the
-DESIGN.md tick rule of do_step, and exact state save/restore."""
+docs/ARCHITECTURE.md tick rule of do_step, and exact state save/restore."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """The twin against the firmware's own outputs: every scenario of both releases, tick by tick, all 34 columns
-compared bitwise (FIRMWARE_SPEC.md §15, §16.11). Integers must be identical, floats identical in their
+compared bitwise (docs/FIRMWARE.md §15, §16.11). Integers must be identical, floats identical in their
 binary32 bits (including the sign of zero).
 """
 

@@ -1,7 +1,7 @@
 """Scoring and outputs of the validation run.
 
 The RMSE cases are worked by hand; Table 3's values come from the paper (harness/data/README.md,
-SEED_SIMULINK.md §7).
+docs/SEED_MODEL.md §7).
 """
 
 from __future__ import annotations
