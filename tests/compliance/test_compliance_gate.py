@@ -78,8 +78,14 @@ def test_sigint_stops_the_gate_promptly_as_interrupted_not_as_failures(built_fmu
         "--report",
         str(report),
     ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3.0)  # inside the misuse group: its children are running
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp)}
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 60
+    # inside the misuse group: the first child's unzip folder exists
+    while not any(tmp.glob("cfsim_misuse_*")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
     os.kill(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, (out, err)
