@@ -69,8 +69,8 @@ CONFIGURATIONS: dict[str, Configuration] = {
             "best",
             "2023.11",
             "best",
-            "2023.11 firmware, best plant: literature + drag scale and rotor lag fitted by cfsim identify on "
-            "this flight's first half, torque offsets from its hover PWM",
+            "2023.11 firmware, best plant: literature + rotor-drag scale (2.57) and rotor lag (71.2 ms) "
+            "fitted by cfsim identify on this flight (time-split cross-validated)",
         ),
         # paper-lag: the identified 51 ms rotor lag and the rotor inertia it implies on the paper's plant
         # (crazyflie_plant.params, rotor_inertia_from_lag). Without that inertia's reaction torque the
