@@ -25,7 +25,11 @@ _COLOURS = {
     "paper": "tab:red",
     "firmware-2023.11": "tab:blue",
     "firmware-2026.08": "tab:green",
+    "literature": "tab:orange",
     "best": "tab:purple",
+    "paper-lag": "tab:brown",
+    "paper-lag-no-rotor-inertia": "tab:pink",
+    "params": "tab:olive",
 }
 _UNITS = {"x": "m", "y": "m", "z": "m", "yaw": "deg", "roll": "deg", "pitch": "deg"}
 
