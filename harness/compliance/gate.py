@@ -44,7 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--dist",
         type=Path,
         help="directory of the FMUs and CrazyflieSystem.ssp, built there if missing or stale "
-        "(default: the cache directory, see harness.resources)",
+        "(default: beside --plant when both FMUs are given, else the cache directory, see harness.resources)",
     )
     parser.add_argument(
         "--report",
@@ -78,8 +78,10 @@ def _sequence_in_child(fmu: Path) -> list[CheckResult]:
 
 def _resolve(args: argparse.Namespace) -> tuple[Path, Path, Path]:
     """The plant, the controller and the SSP of the two; what is not given is built into the build folder."""
-    dist = args.dist or fmu_cache_dir()
-    if args.plant and args.controller:
+    given = bool(args.plant and args.controller)
+    # FMUs given by path are checked with the SSP that `cfsim build` wrote beside them
+    dist = args.dist or (args.plant.resolve().parent if given else fmu_cache_dir())
+    if given:
         plant, controller = args.plant.resolve(), args.controller.resolve()
     else:
         from harness.build import ensure_built
