@@ -20,7 +20,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI", help="bounds of one")
     p.add_argument("--release", default="2023.11", help="controller release (default 2023.11)")
     p.add_argument("--preset", default="literature", help="plant preset the fit starts from (literature)")
-    p.add_argument("--start", default="paper", choices=START_PROTOCOLS, help="start protocol (paper)")
+    p.add_argument(
+        "--start", default="paper", choices=START_PROTOCOLS,
+        help="start protocol, as in cfsim validate (paper: the paper's cold start at (0, 0, 0.5) m; "
+        "use log or trimmed for a flight of your own)",
+    )  # fmt: skip
     p.add_argument(
         "--cv", default="auto", choices=("auto", "time-split", "leave-one-out", "none"),
         help="cross-validation (auto: leave-one-out with several logs, else time-split)",

@@ -39,7 +39,7 @@ CHANNELS: tuple[tuple[str, str, float], ...] = (
 )
 DIVERGED_RESIDUAL = 100.0
 SAMPLE_MS = 10
-START_PROTOCOLS = ("paper",)  # helper hook: "log" and "trimmed" starts come with the validation's protocols
+START_PROTOCOLS = ("paper", "log", "trimmed")  # harness.validation.start, as cfsim validate flies them
 
 
 @dataclass
@@ -53,6 +53,7 @@ class Flight:
     columns: tuple[str, ...]  # log columns used
     floors: np.ndarray  # noise floor per column
     target: np.ndarray  # (samples, columns), log values
+    log: Any = None  # the log itself: the "log" and "trimmed" starts read its first pose
 
     @classmethod
     def from_log(cls, log: Any, floors: dict[str, float] | None = None) -> Flight:
@@ -65,7 +66,7 @@ class Flight:
         duration = int(t_ms[keep][-1])
         return cls(
             name, schedule_from_table(log, name), duration, t_ms[keep], cols,
-            np.array([floors[c] for c in cols]), target,
+            np.array([floors[c] for c in cols]), target, log,
         )  # fmt: skip
 
 
@@ -122,14 +123,16 @@ class Problem:
     def simulate(self, theta: np.ndarray, k: int) -> np.ndarray:
         """Flight k's (samples × channels) residual matrix, in units of the noise floor."""
         from harness.cosim.inprocess import make_models, run_direct
+        from harness.validation.start import make_start
 
         flight = self.flights[k]
         sim_names = {c: (o, f) for c, o, f in CHANNELS}
         record = [sim_names[c][0] for c in flight.columns]
-        plant, ctrl = make_models(self.preset, self.release, {**INITIAL_POSE, **self.values(theta)})
+        start = make_start(self.start, flight.log) if flight.log is not None else make_start("paper", None)
+        plant, ctrl = make_models(self.preset, self.release, {**start.plant, **self.values(theta)})
         result = run_direct(
-            plant, ctrl, flight.schedule, flight.duration_ms, record=record, record_interval_ms=SAMPLE_MS,
-            progress=False,
+            plant, ctrl, start.schedule(flight.schedule), flight.duration_ms, record=record,
+            record_interval_ms=SAMPLE_MS, progress=False, start_ms=start.start_ms,
         )  # fmt: skip
         out = np.full(flight.target.shape, DIVERGED_RESIDUAL)
         sim_ms = np.rint(result["t_s"] * 1000.0).astype(np.int64)
