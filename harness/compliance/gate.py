@@ -26,6 +26,7 @@ from pathlib import Path
 
 from harness.compliance.result import CheckResult
 from harness.cosim import interrupt
+from harness.files import write_atomically
 from harness.resources import fmu_cache_dir
 
 GROUPS = ("static", "sequence", "misuse", "libcosim", "ssp", "swap", "host")
@@ -175,9 +176,7 @@ def write_report(path: Path, plant: Path, controller: Path, results, figures) ->
         lines.append("")
     lines.append(f"Seconds per group: {figures.get('seconds', {})}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")  # renamed when complete: a failed write keeps the old report
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(path)
+    write_atomically(path, "\n".join(lines) + "\n")  # a failed write keeps the old report
 
 
 def main(args: argparse.Namespace) -> int:

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from harness.cosim.interface import PWM_SIGNALS, SETPOINT_SIGNALS, STATE_SIGNALS
+from harness.files import tmp_name, write_atomically
 
 # What a flight records unless told otherwise: the setpoint held, the plant outputs the controller reads and
 # the PWM; the optional columns are added when a model offers them.
@@ -65,16 +66,6 @@ def check_output_path(path: Path) -> None:
         raise ValueError(f"output {path} is a directory; give a CSV file name")
 
 
-def _tmp_name(path: Path) -> Path:
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    tmp = _tmp_name(path)
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 class Recorder:
     """Collects rows; with a path, streams them to CSV as well."""
 
@@ -88,7 +79,7 @@ class Recorder:
         if self.path is not None:
             check_output_path(self.path)
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._tmp = _tmp_name(self.path)
+            self._tmp = tmp_name(self.path)
             self._fh = self._tmp.open("w", newline="")
             self._writer = csv.writer(self._fh)
             self._writer.writerow(self.columns)
@@ -121,7 +112,7 @@ class Recorder:
                 "wall_s": round(wall_s, 3),
                 **meta,
             }
-            _write_atomically(sidecar_path(target), json.dumps(sidecar, indent=2) + "\n")
+            write_atomically(sidecar_path(target), json.dumps(sidecar, indent=2) + "\n")
         return result
 
 

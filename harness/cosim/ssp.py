@@ -26,6 +26,7 @@ from xml.etree import ElementTree as ET
 from fmpy import read_model_description
 
 from harness.cosim.interface import PWM_SIGNALS, STATE_SIGNALS
+from harness.files import tmp_name
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -164,7 +165,7 @@ def write_system_ssp(
         raise ValueError(f"both FMUs are named {plant_fmu.name}; the SSP needs distinct resource names")
     ssd = system_structure_xml(plant_fmu, controller_fmu, connections or default_connections(), stop_time)
     dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp = dest.with_name(f".{dest.name}.tmp")  # renamed when complete: a failed write keeps the old file
+    tmp = tmp_name(dest)  # renamed when complete: a failed write keeps the old file
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("SystemStructure.ssd", ssd)
         for fmu in (plant_fmu, controller_fmu):

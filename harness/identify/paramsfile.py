@@ -24,6 +24,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from harness.files import write_atomically
+
 FORMAT = "cfsim-params/1"
 
 
@@ -33,9 +35,7 @@ def write_params(
     """Write params.json atomically (a failed write leaves an earlier file as it was)."""
     path = Path(path)
     doc = {"format": FORMAT, "preset": preset, "release": release, "values": values, "provenance": provenance}
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=1, default=_plain) + "\n")
-    tmp.replace(path)
+    write_atomically(path, json.dumps(doc, indent=1, default=_plain) + "\n")
 
 
 def _plain(value: Any) -> Any:

@@ -8,7 +8,6 @@ with its status and message, never an exception that ends the sweep.
 from __future__ import annotations
 
 import math
-import os
 import tempfile
 import threading
 from dataclasses import dataclass
@@ -16,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.cosim.setpoints import SetpointSchedule
+from harness.files import write_atomically
 from harness.validation.flightmetrics import METRIC_NAMES, flight_metrics, rmse_metrics
 
 STATUS = {"ok": "completed", "diverged": "diverged", "fmu-error": "fmu-error"}
@@ -48,9 +48,7 @@ def fmu_file(name: str, digest: str, data: bytes) -> Path:
     path = folder / name
     if not path.is_file():
         folder.mkdir(parents=True, exist_ok=True)
-        tmp = folder / f".{name}.{os.getpid()}.tmp"
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
+        write_atomically(path, data)
     _FMU_FILES[digest] = path
     return path
 

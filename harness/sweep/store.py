@@ -19,17 +19,12 @@ import os
 from pathlib import Path
 from typing import Any
 
+from harness.files import tmp_name, write_atomically
 from harness.sweep.spec import Flight, SweepSpec
 
 MANIFEST = "manifest.json"
 RESULTS = "results.parquet"
 ROW_KEYS = ("index", "flight_id", "scenario")
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
 
 
 class SweepStore:
@@ -65,7 +60,7 @@ class SweepStore:
                 {"flight_id": f.flight_id, "index": f.index, "scenario": f.scenario} for f in flights
             ],
         }
-        _atomic_write(
+        write_atomically(
             self.dir / MANIFEST, (json.dumps(manifest, indent=1, default=_jsonable) + "\n").encode()
         )
         return self.done_ids()
@@ -88,12 +83,13 @@ class SweepStore:
         if result.get("trajectory") is not None:
             self.trajectories.mkdir(exist_ok=True)
             csv_text, sidecar = result["trajectory"]
-            _atomic_write(self.trajectories / f"{flight.flight_id}.json", sidecar.encode())
-            _atomic_write(self.trajectories / f"{flight.flight_id}.csv", csv_text.encode())
+            write_atomically(self.trajectories / f"{flight.flight_id}.json", sidecar.encode())
+            write_atomically(self.trajectories / f"{flight.flight_id}.csv", csv_text.encode())
         row = {"index": flight.index, "scenario": flight.scenario, **flight.varied, **result["row"]}
-        tmp = self.parts / f".{flight.flight_id}.{os.getpid()}.tmp"
+        part = self.parts / f"{flight.flight_id}.parquet"
+        tmp = tmp_name(part)
         pd.DataFrame([row]).to_parquet(tmp, index=False)
-        os.replace(tmp, self.parts / f"{flight.flight_id}.parquet")
+        os.replace(tmp, part)
 
     # ------------------------------------------------------------------ reading
     def table(self):
@@ -115,7 +111,7 @@ class SweepStore:
     def compact(self):
         """Write results.parquet from the parts (atomically) and return the table."""
         frame = self.table()
-        tmp = self.dir / f".{RESULTS}.{os.getpid()}.tmp"
+        tmp = tmp_name(self.dir / RESULTS)
         frame.to_parquet(tmp, index=False)
         os.replace(tmp, self.dir / RESULTS)
         return frame

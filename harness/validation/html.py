@@ -12,6 +12,8 @@ import html
 import re
 from pathlib import Path
 
+from harness.files import write_atomically
+
 Block = tuple
 
 
@@ -77,7 +79,6 @@ def to_html(blocks: list[Block], directory: Path, title: str) -> str:
 
 def write_both(blocks: list[Block], directory: Path, title: str) -> tuple[Path, Path]:
     """report.md and report.html in directory; each written beside and renamed over the old one."""
-    import os
 
     directory = Path(directory)
     out = []
@@ -85,9 +86,5 @@ def write_both(blocks: list[Block], directory: Path, title: str) -> tuple[Path, 
         ("report.md", to_markdown(blocks)),
         ("report.html", to_html(blocks, directory, title)),
     ):
-        path = directory / name
-        tmp = path.with_name(name + ".tmp")
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-        out.append(path)
+        out.append(write_atomically(directory / name, text))
     return out[0], out[1]

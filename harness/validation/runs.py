@@ -24,6 +24,7 @@ from pathlib import Path
 from harness.cosim.csvtable import Table
 from harness.cosim.recorder import FlightResult
 from harness.cosim.setpoints import schedule_from_table
+from harness.files import write_atomically
 from harness.resources import data_file, fmu_cache_dir
 from harness.validation.configurations import (
     CONFIGURATIONS,
@@ -322,9 +323,7 @@ def run_validation(
 
 def _write_json(path: Path, data: dict) -> None:
     """Written beside and renamed over: an interrupted write never leaves half a metrics.json."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n")
-    os.replace(tmp, path)
+    write_atomically(path, json.dumps(data, indent=2) + "\n")
 
 
 def run_validations(
