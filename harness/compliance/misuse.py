@@ -31,6 +31,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from harness.compliance.result import CheckResult
 from harness.cosim import interrupt
@@ -222,48 +223,26 @@ def _case_table(md) -> dict[str, tuple[str, Runner, str] | str]:
                 cases[f"{label} input"] = "no Real input and no Real parameter"
                 continue
 
-            def bad_param(h: _Host, bad=bad, param=param):
-                h.setup()
-                status = h.set_value(param, bad)
-                if status >= 2:
-                    return "fmi2SetReal", status
-                return "fmi2ExitInitializationMode", h.init()
-
             cases[f"{label} on Real parameter '{param}' (no Real inputs)"] = (
                 "set before init",
-                bad_param,
+                _set_before_init(param, bad),
                 r"finite",
             )
 
     if "mass" in names:
-
-        def negative_mass(h: _Host):
-            h.setup()
-            status = h.set_value("mass", -abs(float(names["mass"].start or 0.032)))
-            if status >= 2:
-                return "fmi2SetReal", status
-            return "fmi2ExitInitializationMode", h.init()
-
+        negative_mass = _set_before_init("mass", -abs(float(names["mass"].start or 0.032)))
         cases["negative mass"] = ("set before init", negative_mass, r"mass .*(> 0|positive)")
     else:
         cases["negative mass"] = "no parameter named 'mass'"
 
     inertia = {k: names[k] for k in ("ixx", "iyy", "izz", "ixy") if k in names}
     if "ixx" in inertia and "iyy" in inertia:
-
-        def not_pd(h: _Host):
-            h.setup()
-            ixx, iyy = float(inertia["ixx"].start), float(inertia["iyy"].start)
-            if "ixy" in inertia:
-                # ixx * iyy - ixy^2 < 0: the second leading minor is negative.
-                name, value = "ixy", 2.0 * max(ixx, iyy)
-            else:
-                name, value = "ixx", -ixx
-            status = h.set_value(name, value)
-            if status >= 2:
-                return "fmi2SetReal", status
-            return "fmi2ExitInitializationMode", h.init()
-
+        ixx, iyy = float(inertia["ixx"].start), float(inertia["iyy"].start)
+        if "ixy" in inertia:
+            # ixx * iyy - ixy^2 < 0: the second leading minor is negative.
+            not_pd = _set_before_init("ixy", 2.0 * max(ixx, iyy))
+        else:
+            not_pd = _set_before_init("ixx", -ixx)
         how = "ixy = 2 max(ixx, iyy)" if "ixy" in inertia else "ixx < 0"
         cases[f"inertia not positive definite ({how})"] = (
             "set before init",
@@ -275,22 +254,27 @@ def _case_table(md) -> dict[str, tuple[str, Runner, str] | str]:
 
     for pname in ("release", "preset"):
         if pname in names and names[pname].type == "String":
-
-            def unknown_string(h: _Host, pname=pname):
-                h.setup()
-                status = h.set_value(pname, "no-such-" + pname)
-                if status >= 2:
-                    return "fmi2SetString", status
-                return "fmi2ExitInitializationMode", h.init()
-
             cases[f"unknown {pname} string 'no-such-{pname}'"] = (
                 "set before init",
-                unknown_string,
+                _set_before_init(pname, "no-such-" + pname, "fmi2SetString"),
                 rf"unknown .*{pname} 'no-such-{pname}'",
             )
     if not any(p in names for p in ("release", "preset")):
         cases["unknown release string"] = "no String parameter 'release' or 'preset'"
     return cases
+
+
+def _set_before_init(name: str, value: Any, setter: str = "fmi2SetReal") -> Any:
+    """A case runner: set one value before initialisation, then initialise; either call may refuse it."""
+
+    def run(h: _Host) -> tuple[str, int]:
+        h.setup()
+        status = h.set_value(name, value)
+        if status >= 2:
+            return setter, status
+        return "fmi2ExitInitializationMode", h.init()
+
+    return run
 
 
 def _child(fmu: str, case: str, unzip_dir: str) -> None:
