@@ -6,6 +6,7 @@ docs/FIRMWARE.md; plumbing: fmi_glue.py, shipped inside this FMU as crazyflie_tw
 from __future__ import annotations
 
 import math
+from operator import attrgetter
 from typing import Any
 
 import crazyflie_twin_fmi_glue as glue
@@ -15,6 +16,7 @@ from crazyflie_twin.params import PARAM_UNITS
 from crazyflie_twin.profiles import DEFAULT_PROPELLERS, DEFAULT_RELEASE, check_propellers, get_profile
 
 _REAL_INPUTS = tuple(row[0] for row in SIGNALS if row[1] == "input" and row[2] == "Real")
+_read_real_inputs = attrgetter(*_REAL_INPUTS)
 
 
 class CrazyflieController(glue.Slave):
@@ -46,14 +48,11 @@ class CrazyflieController(glue.Slave):
                 getter=lambda name=name: getattr(self, name),
                 setter=lambda v, name=name: self.refused_after_init(name) or setattr(self, name, str(v)),
             )
-        self.forward_signals(
+        self.add_signals(
             SIGNALS,
-            "_twin",
-            variability={
-                "input Boolean": "discrete",
-                "output Integer": "discrete",
-                "output Real": "discrete",
-            },
+            {"input Boolean": "discrete", "output Integer": "discrete", "output Real": "discrete"},
+            outputs="_twin",
+            inputs="_twin",
         )
         self.add_parameters(
             {name: "Integer" if spec.is_uint16 else "Real" for name, spec in PARAMETERS.items()},
@@ -93,9 +92,11 @@ class CrazyflieController(glue.Slave):
 
     def step(self, t: float, h: float) -> None:
         twin = self._twin
-        for name in _REAL_INPUTS:
-            if not math.isfinite(getattr(twin, name)):
-                raise ValueError(f"input {name} is not finite ({getattr(twin, name)!r})")
+        values = _read_real_inputs(twin)
+        if not all(map(math.isfinite, values)):  # one C-level pass per tick; the loop only names the culprit
+            for name, value in zip(_REAL_INPUTS, values, strict=True):
+                if not math.isfinite(value):
+                    raise ValueError(f"input {name} is not finite ({value!r})")
         twin.do_step(t, h)
 
     def save(self) -> dict[str, Any]:

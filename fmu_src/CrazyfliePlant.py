@@ -10,7 +10,7 @@ from typing import Any
 
 import crazyflie_plant_fmi_glue as glue
 from crazyflie_plant import PRESETS, Plant, params_for_preset
-from crazyflie_plant.io import INPUT_NAMES, SIGNALS
+from crazyflie_plant.io import SIGNALS
 from crazyflie_plant.params import DEFAULT_PRESET, FIELD_NAMES, FIELD_TYPES, PARAM_DOCS, PARAM_UNITS
 
 _KIND = {float: "Real", bool: "Boolean", str: "String"}
@@ -29,7 +29,7 @@ class CrazyfliePlant(glue.Slave):
         # "best", or "fitted" in an FMU built with `cfsim build --params` (the declared starts are then the
         # fitted values, and a start value written back selects the fitted preset, not the plain best)
         self.preset = DEFAULT_PRESET
-        self._pwm = [0, 0, 0, 0]
+        self.m1 = self.m2 = self.m3 = self.m4 = 0  # the PWM inputs, attributes of the adapter until do_step
         self._plant = Plant(params_for_preset(DEFAULT_PRESET))
         self.add(
             "preset",
@@ -40,18 +40,8 @@ class CrazyfliePlant(glue.Slave):
             getter=lambda: self.preset,
             setter=self._set_preset,
         )
-        self.add_signals(SIGNALS, self._reader, self._writer, variability={"input Integer": "discrete"})
+        self.add_signals(SIGNALS, {"input Integer": "discrete"}, outputs="_plant")
         self.add_parameters({name: _KIND[FIELD_TYPES[name]] for name in FIELD_NAMES}, PARAM_DOCS, "fixed")
-
-    def _reader(self, name: str) -> Any:
-        if name in INPUT_NAMES:
-            i = INPUT_NAMES.index(name)
-            return lambda: self._pwm[i]
-        return lambda: getattr(self._plant, name)
-
-    def _writer(self, name: str) -> Any:
-        i = INPUT_NAMES.index(name)
-        return lambda v: self._pwm.__setitem__(i, v)
 
     def _effective(self, name: str) -> Any:
         """After initialisation the model's value; before, set explicitly, else the selected preset's."""
@@ -78,13 +68,13 @@ class CrazyfliePlant(glue.Slave):
         self._plant = Plant(params_for_preset(self.preset, **overrides))
 
     def step(self, t: float, h: float) -> None:
-        self._plant.set_pwm(*self._pwm)
+        self._plant.set_pwm(self.m1, self.m2, self.m3, self.m4)
         self._plant.do_step(t, h)
 
     def save(self) -> dict[str, Any]:
         return {
             "preset": self.preset,
-            "pwm": list(self._pwm),
+            "pwm": [self.m1, self.m2, self.m3, self.m4],
             "params": self._plant.params,
             "plant": self._plant.get_state(),
         }
@@ -92,4 +82,5 @@ class CrazyfliePlant(glue.Slave):
     def restore(self, state: dict[str, Any]) -> None:
         plant = self._plant if self._plant.params == state["params"] else Plant(state["params"])
         plant.set_state(state["plant"])
-        self._plant, self.preset, self._pwm = plant, state["preset"], list(state["pwm"])
+        self._plant, self.preset = plant, state["preset"]
+        self.m1, self.m2, self.m3, self.m4 = state["pwm"]

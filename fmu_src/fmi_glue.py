@@ -10,7 +10,8 @@ supplies tables and a few hooks: ``configure`` (exitInitializationMode), ``step`
   ``overrides`` that is exempt from it (``parse_overrides``);
 - the doStep guards (before initialisation, h < 0, non-finite t or h, latched failure, exceptions);
 - the FMU state: a versioned JSON format with exact float bits, never pickle (see ``encode_state``);
-- registering variables from a model package's io.py ``SIGNALS`` table.
+- registering variables from a model package's io.py ``SIGNALS`` table, and the lean per-tick accessors for
+  them (``get_real`` ... ``set_boolean``: one C-level attribute move per FMI call, see ``Slave._get``).
 
 The build ships this file inside each FMU under a module name of that FMU's own (harness/build.py): two
 FMUs in one Python process share ``sys.modules``, so a module both shipped under one name would be loaded
@@ -34,6 +35,7 @@ from pythonfmu.enums import Fmi2Status
 
 KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+_ALL = object()  # a set plan's marker for "through each variable's own setter" (see Slave._set_plan)
 STATE_VERSION = 1
 OVERRIDES = "overrides"
 OVERRIDES_DOC = (
@@ -76,6 +78,12 @@ class Slave(Fmi2Slave):
         self._failed = False
         self._failure = ""
         self._initialised = False
+        # signal name -> the attribute of this adapter that holds it ("" for the adapter itself): where the
+        # lean accessors read (every signal) and write (inputs) it; plans are cached per value-reference list
+        self._read_from: dict[str, str] = {}
+        self._write_to: dict[str, str] = {}
+        self._get_plans: dict[tuple, Any] = {}
+        self._set_plans: dict[tuple, Any] = {}
 
     # ------------------------------------------------------------------ variables
     def add(self, name: str, causality: str, kind: str, description: str = "", **options: Any) -> None:
@@ -88,43 +96,105 @@ class Slave(Fmi2Slave):
         )
 
     def add_signals(
-        self,
-        signals: Iterable[tuple],
-        get: Callable[[str], Callable[[], Any]] | None,
-        put: Callable[[str], Callable[[Any], None]] | None,
-        variability: dict[str, str],
+        self, signals: Iterable[tuple], variability: dict[str, str], outputs: str, inputs: str = ""
     ) -> None:
-        """Register the rows of an io.py SIGNALS table; variability maps "causality type" to FMI's.
+        """Register the rows of an io.py SIGNALS table as same-named attributes: outputs of the object in
+        attribute `outputs` of this adapter, inputs of the one in attribute `inputs` ("": the adapter itself).
 
-        get(name) and put(name) give each variable's getter and setter (None: pythonfmu's attribute of
-        that name). Outputs are exact at the start (initial="exact")."""
+        variability maps "causality type" to FMI's. Inputs are converted to their FMI type when set (float,
+        int, bool); outputs are read as pythonfmu reads any variable, converted to their FMI type. Outputs
+        are exact at the start (initial="exact")."""
         for name, causality, kind, _unit, doc in signals:
-            options: dict[str, Any] = {}
-            if get is not None:
-                options["getter"] = get(name)
+            holder = outputs if causality == "output" else inputs
+            read = attrgetter(f"{holder}.{name}" if holder else name)
+            options: dict[str, Any] = {"getter": lambda read=read: read(self)}
             chosen = variability.get(f"{causality} {kind}")
             if chosen:
                 options["variability"] = chosen
             if causality == "output":
                 options["initial"] = "exact"
-            elif put is not None:
-                options["setter"] = put(name)
+            else:
+                options["setter"] = lambda v, holder=holder, name=name, cast=_CASTS[kind]: setattr(
+                    getattr(self, holder) if holder else self, name, cast(v)
+                )
+                self._write_to[name] = holder
+            self._read_from[name] = holder
             self.add(name, causality, kind, doc, **options)
 
-    def forward_signals(self, signals: Iterable[tuple], model: str, variability: dict[str, str]) -> None:
-        """Register io.py SIGNALS rows as same-named attributes of the model object in attribute `model`
-        of this adapter; inputs are converted to their FMI type, Integer outputs to int."""
-        kind = {row[0]: row[2] for row in signals}
+    # ------------------------------------------------------------------ lean accessors
+    # pythonfmu's get_*/set_* look every variable up, check its type and call its getter or setter (a lambda
+    # here, and one more frame inside it) per value: about 0.15 us a value, on 13 + 13 + 4 + 4 values every
+    # tick (benchmarks/README.md, "Where the time goes"). These resolve a value-reference list once, with the
+    # same type checks and conversions, and then move all its values with one C-level call when they are
+    # signals of one object: attrgetter to read, the object's __dict__.update to write.
 
-        def get(name: str) -> Callable[[], Any]:
-            read = attrgetter(f"{model}.{name}")  # one C-level lookup per get: called every tick
-            return (lambda: int(read(self))) if kind[name] == "Integer" else (lambda: read(self))
+    def _get_plan(self, key: tuple) -> Callable[[Any], tuple]:
+        kind, vrs = key
+        variables = [self.vars[vr] for vr in vrs]
+        for vr, var in zip(vrs, variables, strict=True):
+            if not isinstance(var, kind):
+                raise TypeError(f"Variable with valueReference={vr} is not of type {kind.__name__}!")
+        holders = {self._read_from.get(var.name) for var in variables}
+        if len(variables) > 1 and len(holders) == 1 and None not in holders:
+            # (one name would make attrgetter return the value, not a tuple: single reads take the else)
+            (holder,) = holders
+            plan = attrgetter(*(f"{holder}.{var.name}" if holder else var.name for var in variables))
+        else:
+            getters = tuple(var.getter for var in variables)
+            plan = lambda _slave: tuple(get() for get in getters)  # noqa: E731 - cached, not a def per call
+        self._get_plans[key] = plan
+        return plan
 
-        def put(name: str) -> Callable[[Any], None]:
-            cast = _CASTS[kind[name]]
-            return lambda v: setattr(getattr(self, model), name, cast(v))
+    def _set_plan(self, key: tuple) -> tuple[Any, Any]:
+        kind, vrs = key
+        variables = [self.vars[vr] for vr in vrs]
+        for vr, var in zip(vrs, variables, strict=True):
+            if not isinstance(var, kind):
+                raise TypeError(f"Variable with valueReference={vr} is not of type {kind.__name__}!")
+        holders = {self._write_to.get(var.name) for var in variables}
+        plan: tuple[Any, Any] = (_ALL, tuple(var.setter for var in variables))
+        if len(holders) == 1 and None not in holders:
+            (holder,) = holders
+            target = getattr(self, holder) if holder else self
+            names = tuple(var.name for var in variables)
+            # __dict__.update is setattr only where the class defines nothing of that name (no property)
+            if not any(hasattr(type(target), name) for name in names):
+                plan = (holder, names)
+        self._set_plans[key] = plan
+        return plan
 
-        self.add_signals(signals, get, put, variability)
+    def _get(self, vrs: list[int], kind: type, cast: type) -> list:
+        key = (kind, tuple(vrs))
+        plan = self._get_plans.get(key) or self._get_plan(key)
+        return list(map(cast, plan(self)))
+
+    def _set(self, vrs: list[int], values: list, kind: type, cast: type) -> None:
+        key = (kind, tuple(vrs))
+        holder, names = self._set_plans.get(key) or self._set_plan(key)
+        if holder is _ALL:
+            for setter, value in zip(names, values, strict=False):  # as pythonfmu (n values for n refs)
+                setter(value)
+        else:
+            target = getattr(self, holder) if holder else self
+            target.__dict__.update(zip(names, map(cast, values), strict=False))
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        return self._get(vrs, Real, float)
+
+    def get_integer(self, vrs: list[int]) -> list[int]:
+        return self._get(vrs, Integer, int)
+
+    def get_boolean(self, vrs: list[int]) -> list[bool]:
+        return self._get(vrs, Boolean, bool)
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        self._set(vrs, values, Real, float)
+
+    def set_integer(self, vrs: list[int], values: list[int]) -> None:
+        self._set(vrs, values, Integer, int)
+
+    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
+        self._set(vrs, values, Boolean, bool)
 
     def add_parameters(self, kinds: dict[str, str], docs: dict[str, str], variability: str) -> None:
         """Register parameters (name -> FMI type), read through _effective and written through _set_param,

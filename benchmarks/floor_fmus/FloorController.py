@@ -27,13 +27,8 @@ class FloorController(glue.AttributeAccess, glue.Slave):
             setattr(self, name, _STARTS.get(name, 0 if kind == "Integer" else 0.0))
         self.add_signals(
             SIGNALS,
-            None,
-            None,
-            variability={
-                "input Boolean": "discrete",
-                "output Integer": "discrete",
-                "output Real": "discrete",
-            },
+            {"input Boolean": "discrete", "output Integer": "discrete", "output Real": "discrete"},
+            outputs="",
         )
 
     def do_step(self, current_time: float, step_size: float) -> bool:

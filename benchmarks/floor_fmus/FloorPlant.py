@@ -30,7 +30,7 @@ class FloorPlant(glue.AttributeAccess, glue.Slave):
             self.add(name, "parameter", "Real", variability="fixed")
         for name, _causality, kind, _unit, _doc in SIGNALS:
             setattr(self, name, _STARTS.get(name, 0 if kind == "Integer" else 0.0))
-        self.add_signals(SIGNALS, None, None, variability={"input Integer": "discrete"})
+        self.add_signals(SIGNALS, {"input Integer": "discrete"}, outputs="")
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         return True
