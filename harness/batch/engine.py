@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from crazyflie_plant.params import effects_on, params_for_preset
 
-from harness.batch.metrics import LogTarget, Metrics
+from harness.batch.metrics import LogTarget, Metrics, Trace
 from harness.batch.plant import BatchPlant, PlantKind
 from harness.batch.twin import DIAGNOSTICS, BatchStabilizer
 from harness.cosim.interface import STATE_SIGNALS
@@ -104,6 +104,7 @@ class _Group:
         target: LogTarget | None,
         interval: int,
         diagnostics: tuple[str, ...],
+        trace: bool = False,
     ) -> None:
         self.configs = configs
         self.diagnostics = diagnostics
@@ -112,8 +113,11 @@ class _Group:
         self.pwm_source = first.pwm_source
         self.plant = BatchPlant(params)
         self.twin = BatchStabilizer(first.release, [c.controller for c in configs])
-        self.metrics = Metrics(len(configs), target)
         self.duration = np.array([c.duration_ms for c in configs], dtype=np.int64)
+        samples = int(self.duration.max()) // interval + 1
+        self.metrics = Metrics(
+            len(configs), target, Trace(len(configs), samples, interval) if trace else None
+        )
         self.interval = interval
         self.results: dict[int, LaneResult] = {}
         self.rows: dict[int, list] = {pos: [] for pos, c in enumerate(configs) if c.record}
@@ -245,12 +249,15 @@ def run_batch(
     log=None,
     record_interval_ms: int = 10,
     diagnostics: tuple[str, ...] = (),
+    trace: bool = False,
 ) -> list[LaneResult]:
     """Fly every config; one LaneResult per config, in order.
 
     log: a harness.validation.logs.Table to score the RMSE against; record_interval_ms: the sample interval of
     the recorded lanes and of the RMSE; diagnostics: twin internals (names of the scalar Stabilizer's
-    attributes, harness.batch.twin.DIAGNOSTICS) recorded after RECORD_COLUMNS."""
+    attributes, harness.batch.twin.DIAGNOSTICS) recorded after RECORD_COLUMNS; trace: every lane's samples
+    of harness.batch.metrics.TRACE_COLUMNS in metrics["trace"] (what a sweep row needs, without record's
+    per-sample rows)."""
     if not configs:
         return []
     for i, c in enumerate(configs):
@@ -293,6 +300,7 @@ def run_batch(
             target,
             record_interval_ms,
             tuple(diagnostics),
+            trace,
         )
         wall0 = time.perf_counter()
         group.run()

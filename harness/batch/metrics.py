@@ -6,6 +6,11 @@
   value equals the validation's to rounding (numpy's mean sums pairwise), not bit for bit.
 - max tilt (deg, the angle between body z and world z) and max speed (m/s), over every 1 ms tick;
 - motor saturation time (s): ticks in which some motor command is at 65535 (the cap or the seed's clamp).
+
+With a trace (run_batch(trace=True)), every record-interval sample of TRACE_COLUMNS is also kept per lane, in
+one preallocated float64 array rather than record's per-sample Python rows, so that a sweep can compute its
+trajectory metrics (harness.validation.flightmetrics: step response, energy, the validation's RMSE) from the
+same samples as the FMI path, bit for bit, at about 140 bytes per lane and sample.
 """
 
 from __future__ import annotations
@@ -32,9 +37,39 @@ class LogTarget:
         self.columns = {col: np.asarray(log[col], dtype=float) for _, _, col in RMSE_CHANNELS}
 
 
+TRACE_COLUMNS = (
+    "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw",
+    "m1", "m2", "m3", "m4", "omega1", "omega2", "omega3", "omega4",
+)  # fmt: skip
+
+
+class Trace:
+    """TRACE_COLUMNS of every lane at every sample (k = t / interval), indexed by the lane's position in the
+    configs. A plain object, not an array: Lanes.keep leaves it alone, so a lane that stops costs no copy."""
+
+    def __init__(self, n: int, samples: int, interval_ms: int) -> None:
+        self.interval = interval_ms
+        self.data = np.zeros((n, samples, len(TRACE_COLUMNS)))  # pages are committed as lanes fill them
+        self.count = np.zeros(n, dtype=np.int64)
+
+    def write(self, t_ms: int, lanes: np.ndarray, plant, m: np.ndarray, sel) -> None:
+        k = t_ms // self.interval
+        cols = [getattr(plant, name)[sel] for name in TRACE_COLUMNS[:9]]
+        cols += [m[sel, j] for j in range(4)]
+        cols += [getattr(plant, f"omega{j}")[sel] for j in range(1, 5)]
+        self.data[lanes, k, :] = np.stack(cols, axis=1)
+        self.count[lanes] = k + 1
+
+    def lane(self, lane: int) -> np.ndarray:
+        """(samples, TRACE_COLUMNS) of one lane: a view, valid as long as the trace."""
+        return self.data[lane, : self.count[lane]]
+
+
 class Metrics(Lanes):
-    def __init__(self, n: int, target: LogTarget | None) -> None:
+    def __init__(self, n: int, target: LogTarget | None, trace: Trace | None = None) -> None:
         self.target = target
+        self.trace = trace
+        self.lane_id = np.arange(n)
         self.sq = np.zeros((n, len(RMSE_CHANNELS)))
         self.count = np.zeros(n, dtype=np.int64)
         self.min_cos_tilt = np.ones(n)
@@ -49,11 +84,13 @@ class Metrics(Lanes):
 
     def sample(self, t_ms: int, plant, m: np.ndarray, lanes: np.ndarray | None = None) -> None:
         """A record-interval sample; lanes restricts it to some lanes (those that stop at this tick)."""
+        sel = slice(None) if lanes is None else lanes
+        if self.trace is not None:
+            self.trace.write(t_ms, self.lane_id[sel], plant, m, sel)
         if self.target is None or t_ms not in self.target.row_of:
             return
         row = self.target.row_of[t_ms]
         cols = self.target.columns
-        sel = slice(None) if lanes is None else lanes
         sim = {
             "x": plant.x[sel], "y": plant.y[sel], "z": plant.z[sel],
             "roll": np.degrees(plant.roll[sel]), "pitch": np.degrees(plant.pitch[sel]),
@@ -83,4 +120,6 @@ class Metrics(Lanes):
                 rmse[key] = 100.0 * r if key.endswith("_cm") else r
             out["rmse"] = rmse
             out["rmse_samples"] = n
+        if self.trace is not None:
+            out["trace"] = self.trace.lane(int(self.lane_id[i]))
         return out

@@ -67,6 +67,7 @@ def run_sweep(
     *,
     out: str | Path | None = None,
     engine: str = "fmi",
+    batch_size: int | None = None,
     jobs: int | None = None,
     dask_local: int | None = None,
     scheduler: str | None = None,
@@ -79,16 +80,21 @@ def run_sweep(
     `out` (a temporary directory when None); return the table.
 
     Executors: local processes (`jobs`, default one per core), a Dask LocalCluster (`dask_local` workers) or
-    an existing Dask cluster (`scheduler`, tcp://HOST:PORT). Ctrl-C stops the workers and re-raises
-    KeyboardInterrupt with every finished flight stored.
+    an existing Dask cluster (`scheduler`, tcp://HOST:PORT). Engines: "fmi" flies each flight through the
+    FMUs; "batched" flies batches of at most `batch_size` flights (default 1024, fewer for long flights:
+    harness.sweep.batched.lanes_per_batch) as lanes of harness.batch.run_batch, one batch per worker at a
+    time, with the same rows. Ctrl-C stops the workers and re-raises KeyboardInterrupt with every finished
+    flight stored.
     """
     from dataclasses import replace
 
-    from harness.sweep.engines import check_engine, run_dask, run_local
+    from harness.sweep.engines import check_engine, cpu_count, run_dask, run_local
     from harness.sweep.progress import SweepProgress
     from harness.sweep.store import SweepStore
 
     check_engine(engine)
+    if batch_size is not None and batch_size < 1:
+        raise ValueError(f"--batch-size needs a number of flights >= 1, got {batch_size}")
     if dask_local is not None and scheduler is not None:
         raise ValueError("give --dask-local or --scheduler, not both")
     if dask_local is not None and dask_local < 1:
@@ -106,6 +112,12 @@ def run_sweep(
             tasks.append(
                 {"flight_id": f.flight_id, "plant_params": plant_params, "controller_params": ctrl_params}
             )
+        if engine == "batched" and tasks:
+            from harness.sweep.batched import DEFAULT_BATCH_SIZE, batches, check_batchable, lanes_per_batch
+
+            check_batchable(ctx, tasks, catalog.models)
+            workers = dask_local or (1 if scheduler else None) or jobs or cpu_count()
+            tasks = batches(tasks, lanes_per_batch(ctx.duration_s, batch_size or DEFAULT_BATCH_SIZE), workers)
         meter = SweepProgress(len(flights), len(flights) - len(todo), progress)
 
         def on_result(result: dict[str, Any]) -> None:

@@ -19,7 +19,15 @@ def add_sweep_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--jobs", type=int, help="local worker processes (default: one per core)")
     p.add_argument("--dask-local", type=int, metavar="N", help="run on a Dask LocalCluster of N workers")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on an existing Dask cluster")
-    p.add_argument("--engine", default="fmi", help="fmi (through the FMUs, default); batched: not yet")
+    p.add_argument(
+        "--engine", default="fmi",
+        help="fmi (each flight through the FMUs, default) or batched (many flights as numpy lanes of "
+        "harness.batch, bit-identical rows; the paper-simulink, paper-text and paper-lag plants)",
+    )  # fmt: skip
+    p.add_argument(
+        "--batch-size", type=int, metavar="N",
+        help="batched: flights per batch (default 1024, fewer when a batch's samples would pass 512 MB)",
+    )  # fmt: skip
     p.add_argument("--keep-trajectories", action="store_true", help="keep each flight's CSV in DIR")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--metric", help="report: the metric of the heat map and the worst-case ranking")
@@ -46,7 +54,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     # the options keep run_sweep's names, so they pass straight through
     options = {
-        k: getattr(args, k) for k in ("engine", "jobs", "dask_local", "scheduler", "keep_trajectories")
+        k: getattr(args, k)
+        for k in ("engine", "batch_size", "jobs", "dask_local", "scheduler", "keep_trajectories")
     }
     table = run_sweep(args.spec, out=args.out, progress=False if args.quiet else None, **options)
     counts = table["status"].value_counts().to_dict() if len(table) else {}

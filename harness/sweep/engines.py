@@ -5,8 +5,9 @@ Every executor takes the same FlightContext and task dicts and hands each finish
 scheduling, and the retry of a dead Dask worker's flights, are the executor's own (no scheduler is written
 here). Ctrl-C cancels what has not started, stops the workers and re-raises KeyboardInterrupt.
 
-`engine` is what flies one flight: "fmi" (harness.run.run_flight through the FMUs). "batched" is reserved
-for harness.batch.run_batch, which flies many flights in one process; it is not wired to sweeps yet.
+`engine` is what flies a task: "fmi" (one flight, harness.run.run_flight through the FMUs) or "batched" (a
+task {"batch": [flight tasks]} flown as lanes of one harness.batch.run_batch call, harness.sweep.batched). A
+task of either kind goes to one worker process, which returns one result or a list of them.
 """
 
 from __future__ import annotations
@@ -33,13 +34,26 @@ def cpu_count() -> int:
 def check_engine(engine: str) -> None:
     if engine not in ENGINES:
         raise ValueError(f"unknown engine '{engine}'; choose one of {', '.join(ENGINES)}")
-    if engine == "batched":
-        # TODO(lead): route sweeps through harness.batch.run_batch once it exists: group the tasks into
-        # batches and call it inside the executor's task function instead of flight.fly.
-        raise ValueError(
-            "engine 'batched' is not available for sweeps yet (it needs harness.batch.run_batch); "
-            "use --engine fmi"
-        )
+
+
+def fly_task(ctx: FlightContext, task: dict[str, Any]) -> list[dict[str, Any]]:
+    """The results of one task: a flight through the FMUs, or a batch of flights as lanes."""
+    if "batch" in task:
+        from harness.sweep.batched import fly_batch
+
+        return fly_batch(ctx, task["batch"])
+    return [fly(ctx, task)]
+
+
+def failed_results(ctx: FlightContext, task: dict[str, Any], message: str) -> list[dict[str, Any]]:
+    """An error row for every flight of a task that produced nothing."""
+    flights = task["batch"] if "batch" in task else [task]
+    return [{"row": failed_row(ctx, f["flight_id"], message), "trajectory": None} for f in flights]
+
+
+def task_key(task: dict[str, Any]) -> str:
+    first = task["batch"][0] if "batch" in task else task
+    return f"cfsim-{'batch' if 'batch' in task else 'flight'}-{first['flight_id']}"
 
 
 def _init_local(ctx: FlightContext) -> None:
@@ -49,8 +63,8 @@ def _init_local(ctx: FlightContext) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _fly_local(task: dict[str, Any]) -> dict[str, Any]:
-    return fly(_CONTEXT, task)
+def _fly_local(task: dict[str, Any]) -> list[dict[str, Any]]:
+    return fly_task(_CONTEXT, task)
 
 
 def _stop(pool) -> None:
@@ -83,11 +97,12 @@ def _fly_on_pool(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnR
             for fut in done:
                 task = running.pop(fut)
                 try:
-                    result = fut.result()
+                    results = fut.result()
                 except BrokenProcessPool:
                     broken.append(task)
                     continue
-                on_result(result)
+                for result in results:
+                    on_result(result)
             if broken:
                 _stop(pool)
                 return [*broken, *running.values()], list(queue)
@@ -101,9 +116,9 @@ def _fly_on_pool(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnR
 def run_local(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResult, jobs: int | None) -> None:
     """One process per core (or `jobs`), each a fresh interpreter (spawn: no FMU state through fork).
 
-    A worker that dies (a crash inside an FMU, the OOM killer) breaks the pool and every flight in flight with
-    it: those are flown again one at a time, so the one that kills its worker alone becomes an error row and
-    the others their own rows; the rest of the sweep goes on in a new pool.
+    A worker that dies (a crash inside an FMU, the OOM killer) breaks the pool and every task in flight with
+    it: those are flown again one at a time, so the one that kills its worker alone becomes error rows (one
+    per flight) and the others their own rows; the rest of the sweep goes on in a new pool.
     """
     jobs = max(1, min(jobs or cpu_count(), len(tasks)))
     todo = list(tasks)
@@ -112,7 +127,8 @@ def run_local(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResu
         for task in suspects:
             if _fly_on_pool(ctx, [task], on_result, 1)[0]:
                 message = "the worker process died while flying this flight (also when flown alone)"
-                on_result({"row": failed_row(ctx, task["flight_id"], message), "trajectory": None})
+                for result in failed_results(ctx, task, message):
+                    on_result(result)
 
 
 def run_dask(
@@ -140,15 +156,15 @@ def run_dask(
     futures = []
     try:
         ctx_future = client.scatter(ctx, broadcast=True, hash=False)
-        futures = [client.submit(fly, ctx_future, t, key=f"cfsim-flight-{t['flight_id']}") for t in tasks]
+        futures = [client.submit(fly_task, ctx_future, t, key=task_key(t)) for t in tasks]
         by_key = {f.key: t for f, t in zip(futures, tasks, strict=True)}
         for fut in as_completed(futures):
             try:
-                result = fut.result()
-            except Exception as exc:  # whatever Dask raises for this flight ends only the flight
-                row = failed_row(ctx, by_key[fut.key]["flight_id"], f"{type(exc).__name__}: {exc}")
-                result = {"row": row, "trajectory": None}
-            on_result(result)
+                results = fut.result()
+            except Exception as exc:  # whatever Dask raises for this task ends only its flights
+                results = failed_results(ctx, by_key[fut.key], f"{type(exc).__name__}: {exc}")
+            for result in results:
+                on_result(result)
             fut.release()
     finally:
         if futures:
