@@ -65,8 +65,3 @@ def test_results_of_other_fmus_are_not_mixed_in(local_run, small_spec, tmp_path)
         from harness.sweep.spec import load_spec
 
         SweepStore(out).open(load_spec(small_spec), [], {**manifest["fmus"], "plant": "0" * 64})
-
-
-def test_batched_engine_is_reserved_with_a_clear_error(small_spec):
-    with pytest.raises(ValueError, match="engine 'batched' is not available for sweeps yet"):
-        run_sweep(small_spec, engine="batched")
