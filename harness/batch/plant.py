@@ -30,7 +30,8 @@ from harness.batch.vlibm import vlibm
 
 _LANE_FLOATS = (
     "mass", "g", "d", "k_t", "k_q", "ixx", "iyy", "izz", "ixy", "ixz", "iyz", "rpm_per_pwm", "rpm_offset",
-    "v_nominal", "tau_motor", "j_rotor", "v_constant", "x0", "y0", "z0", "yaw0", "p0", "q0", "r0",
+    "v_nominal", "tau_motor", "j_rotor", "v_constant", "x0", "y0", "z0", "yaw0", "vx0", "vy0", "vz0",
+    "p0", "q0", "r0",
 )  # fmt: skip
 
 
@@ -203,10 +204,12 @@ class BatchPlant(Lanes):
 
     def reset(self) -> None:
         self.px, self.py, self.pz = self.x0.copy(), self.y0.copy(), self.z0.copy()
-        zero = np.zeros_like(self.mass)
-        self.vx, self.vy, self.vz = zero.copy(), zero.copy(), zero.copy()
         self.qw, self.qx, self.qy, self.qz = quat_from_yaw(self.yaw0)
         self.on_ground = np.full(self.mass.shape, self.kind.ground) & (self.z0 <= 0.0)
+        # the scalar plant's start (model.Plant.reset): moving at (vx0, vy0, vz0) unless it rests on the floor
+        self.vx = np.where(self.on_ground, 0.0, self.vx0)
+        self.vy = np.where(self.on_ground, 0.0, self.vy0)
+        self.vz = np.where(self.on_ground, 0.0, self.vz0)
         self.wp = np.where(self.on_ground, 0.0, self.p0)
         self.wq = np.where(self.on_ground, 0.0, self.q0)
         self.wr = np.where(self.on_ground, 0.0, self.r0)
