@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.identify.fit import Evaluator, cross_validate, fit, rmse
+from harness.identify.fit import ENGINES, Evaluator, cross_validate, fit, rmse
 from harness.identify.paramsfile import write_params
 from harness.identify.problem import START_PROTOCOLS, Flight, Problem
 
@@ -31,6 +31,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     p.add_argument("--max-nfev", type=int, default=8, help="cost evaluations per fit (8)")
     p.add_argument("--jobs", type=int, default=2, help="processes for the Jacobian's flights (2)")
+    p.add_argument(
+        "--engine", default="inprocess", choices=ENGINES,
+        help="inprocess: each flight in its own process (--jobs); batched: the Jacobian's flights as lanes "
+        "of one harness.batch run (same residuals bit for bit; paper-* presets, paper or log start)",
+    )  # fmt: skip
     p.add_argument("--strict", action="store_true", help="exit 3 on an unidentifiable parameter")
     p.add_argument("--out", required=True, help="params.json to write")
 
@@ -62,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if not out.parent.exists():
         raise ValueError(f"--out {out}: directory {out.parent} does not exist")
-    ev = Evaluator(problem, jobs=args.jobs)
+    ev = Evaluator(problem, jobs=args.jobs, engine=args.engine)
     try:
         everything = [np.ones(f.t_ms.size, dtype=bool) for f in flights]
         result = fit(problem, ev, everything, max_nfev=args.max_nfev, label="all samples")

@@ -45,14 +45,30 @@ def _simulate(theta: tuple[float, ...], k: int) -> np.ndarray:
     return _WORKER.simulate(np.array(theta), k)
 
 
-class Evaluator:
-    """Flights for many θ at once, in `jobs` processes, cached by θ."""
+ENGINES = ("inprocess", "batched")
 
-    def __init__(self, problem: Problem, jobs: int = 2, log: Callable[[str], None] | None = None) -> None:
+
+class Evaluator:
+    """Flights for many θ at once, cached by θ: in `jobs` processes (engine "inprocess", each flight through
+    harness.cosim.inprocess), or as the lanes of one harness.batch.run_batch call in this process (engine
+    "batched": the base point and the Jacobian's perturbed points together, each lane bit-identical to the
+    in-process flight, so the residuals are the same bit for bit)."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        jobs: int = 2,
+        log: Callable[[str], None] | None = None,
+        engine: str = "inprocess",
+    ) -> None:
+        if engine not in ENGINES:
+            raise ValueError(f"unknown engine {engine!r}; choose {' or '.join(ENGINES)}")
         self.problem = problem
+        self.engine = engine
         self.cache: dict[tuple[float, ...], list[np.ndarray]] = {}
+        parallel = jobs > 1 and engine == "inprocess"
         self.pool = (
-            ProcessPoolExecutor(jobs, initializer=_init_worker, initargs=(problem,)) if jobs > 1 else None
+            ProcessPoolExecutor(jobs, initializer=_init_worker, initargs=(problem,)) if parallel else None
         )
         self.runs = 0
         self.t0 = time.perf_counter()
@@ -67,7 +83,9 @@ class Evaluator:
         todo = [(key, k) for key in dict.fromkeys(keys) if key not in self.cache
                 for k in range(len(self.problem.flights))]  # fmt: skip
         if todo:
-            if self.pool is None:
+            if self.engine == "batched":
+                results = self._batched(todo)
+            elif self.pool is None:
                 results = [self.problem.simulate(np.array(key), k) for key, k in todo]
             else:
                 futures = [self.pool.submit(_simulate, key, k) for key, k in todo]
@@ -77,6 +95,17 @@ class Evaluator:
             self.runs += len(todo)
             self.log(f"identify: {self.runs} flights, {time.perf_counter() - self.t0:.0f} s")
         return [self.cache[key] for key in keys]
+
+    def _batched(self, todo: list[tuple[tuple[float, ...], int]]) -> list[np.ndarray]:
+        from harness.batch import run_batch
+        from harness.identify.problem import SAMPLE_MS
+
+        lanes = run_batch(
+            [self.problem.lane(np.array(key), k) for key, k in todo], record_interval_ms=SAMPLE_MS
+        )
+        return [
+            self.problem.score(k, lane, lane.status == "ok") for (_, k), lane in zip(todo, lanes, strict=True)
+        ]
 
 
 def _stack(mats: list[np.ndarray], select: list[np.ndarray]) -> np.ndarray:

@@ -120,20 +120,46 @@ class Problem:
         return out
 
     # ------------------------------------------------------------------ simulation
-    def simulate(self, theta: np.ndarray, k: int) -> np.ndarray:
-        """Flight k's (samples × channels) residual matrix, in units of the noise floor."""
-        from harness.cosim.inprocess import make_models, run_direct
+    def _start(self, k: int):
         from harness.validation.start import make_start
 
         flight = self.flights[k]
-        sim_names = {c: (o, f) for c, o, f in CHANNELS}
-        record = [sim_names[c][0] for c in flight.columns]
-        start = make_start(self.start, flight.log) if flight.log is not None else make_start("paper", None)
+        return make_start(self.start, flight.log) if flight.log is not None else make_start("paper", None)
+
+    def simulate(self, theta: np.ndarray, k: int) -> np.ndarray:
+        """Flight k's (samples × channels) residual matrix, in units of the noise floor."""
+        from harness.cosim.inprocess import make_models, run_direct
+
+        flight = self.flights[k]
+        record = [dict((c, o) for c, o, _ in CHANNELS)[c] for c in flight.columns]
+        start = self._start(k)
         plant, ctrl = make_models(self.preset, self.release, {**start.plant, **self.values(theta)})
         result = run_direct(
             plant, ctrl, start.schedule(flight.schedule), flight.duration_ms, record=record,
             record_interval_ms=SAMPLE_MS, progress=False, start_ms=start.start_ms,
         )  # fmt: skip
+        return self.score(k, result, result.ok)
+
+    def lane(self, theta: np.ndarray, k: int):
+        """Flight k with these values as a lane of harness.batch.run_batch (recorded every SAMPLE_MS), the
+        same flight simulate flies; the trimmed start's pre-roll is not in the batched engine."""
+        from harness.batch import LaneConfig
+
+        start = self._start(k)
+        if start.start_ms != 0:
+            raise ValueError(
+                f"start protocol {self.start!r} flies a pre-roll, which the batched engine does not; "
+                "use --engine inprocess or --start paper/log"
+            )
+        plant = {**start.plant, **self.values(theta)}
+        flight = self.flights[k]
+        return LaneConfig(flight.schedule, flight.duration_ms, self.preset, self.release, plant, record=True)
+
+    def score(self, k: int, result: Any, ok: bool) -> np.ndarray:
+        """Flight k's residual matrix from its recorded samples (result[column]: a FlightResult or a recorded
+        LaneResult); ok: the flight reached its end."""
+        flight = self.flights[k]
+        sim_names = {c: (o, f) for c, o, f in CHANNELS}
         out = np.full(flight.target.shape, DIVERGED_RESIDUAL)
         sim_ms = np.rint(result["t_s"] * 1000.0).astype(np.int64)
         _, i_sim, i_log = np.intersect1d(sim_ms, flight.t_ms, assume_unique=True, return_indices=True)
@@ -143,7 +169,7 @@ class Problem:
             if col == "yaw_deg":
                 err = (err + 180.0) % 360.0 - 180.0
             out[i_log, j] = err / flight.floors[j]
-        if not result.ok:  # the last samples before a divergence are not trusted either
+        if not ok:  # the last samples before a divergence are not trusted either
             out[i_log[-1] :] = DIVERGED_RESIDUAL
         out[~np.isfinite(out)] = DIVERGED_RESIDUAL
         return out
