@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Callable
+from dataclasses import astuple, dataclass
 
 from . import ground
 from .battery import Battery, OcvIrBattery
@@ -37,12 +38,47 @@ def _scales(p: PlantParams, kind: str) -> tuple[float, ...]:
     return tuple(getattr(p, f"{kind}_scale_{i}") for i in range(1, 5))
 
 
-def make_stage_derivative(params: PlantParams, rates: Callable):  # noqa: ANN201 - a closure (hot path)
+@dataclass(frozen=True)
+class StageStructure:
+    """Which operations the stage derivative does: the motor lag, the rotor drag, the parasitic drag.
+
+    A lane set that shares them can run one derivative over arrays (harness/batch/effects.py); a setting
+    that is off leaves its operations out, not added as zeros (a `+ 0.0` would turn −0.0 into +0.0)."""
+
+    lag: bool
+    drag: bool
+    parasitic: bool
+
+    @staticmethod
+    def of(params: PlantParams) -> StageStructure:
+        p = params
+        inv_m = 1.0 / p.mass
+        # the products make_stage_derivative tests, formed the same way (a product may round to zero)
+        kxy = p.k_aero_xy * p.drag_scale * inv_m
+        kz = p.k_aero_z * p.drag_scale * inv_m
+        cpar = 0.5 * p.rho_air * p.cda * inv_m
+        return StageStructure(p.tau_motor > 0.0, kxy != 0.0 or kz != 0.0, bool(cpar))
+
+
+def make_stage_derivative(  # noqa: ANN201 - a closure (hot path)
+    params: PlantParams,
+    rates: Callable,
+    structure: StageStructure | None = None,
+    kappa: float | None = None,
+    sqrt: Callable = math.sqrt,
+):
     """deriv(b1..b4, p, v, q, ω, o1..o4) -> (ṗ = v, v̇, q̇, ω̇, rotor ω̇ ×4, total thrust): b are the steady-state
     speeds at the stage's voltage, o the rotor states (ignored without lag: ω = b). rates: Plant's rigid-body
-    derivative (thrust along body z, gravity, Euler's equation) from the wrench."""
+    derivative (thrust along body z, gravity, Euler's equation) from the wrench.
+
+    The body is plain arithmetic and `sqrt`, so the same function serves per-lane float64 arrays
+    (harness/batch/effects.py): params then holds one array per field, `structure` (the branches, shared by
+    the lanes), `kappa` (torque_coefficient per lane) and `sqrt` (numpy's, correctly rounded like math's)
+    are given; by default all three come from the scalar params."""
     p = params
-    inv_m, kt, kap, arm = 1.0 / p.mass, p.k_t, torque_coefficient(p), 0.5 * p.d
+    lag, drag, parasitic = astuple(StageStructure.of(p) if structure is None else structure)
+    inv_m, kt, arm = 1.0 / p.mass, p.k_t, 0.5 * p.d
+    kap = torque_coefficient(p) if kappa is None else kappa
     kxy = p.k_aero_xy * p.drag_scale * inv_m
     kz = p.k_aero_z * p.drag_scale * inv_m
     cpar = 0.5 * p.rho_air * p.cda * inv_m
@@ -50,10 +86,8 @@ def make_stage_derivative(params: PlantParams, rates: Callable):  # noqa: ANN201
     c1, c2, c3, c4 = (kap * s for s in _scales(p, "torque"))
     ox, oy, oz = p.torque_offset_x, p.torque_offset_y, p.torque_offset_z
     (x1, y1, z1), (x2, y2, z2), (x3, y3, z3), (x4, y4, z4) = _ARM_SIGNS
-    lag = p.tau_motor > 0.0
     inv_tau = 1.0 / p.tau_motor if lag else 0.0
     jr = p.j_rotor if lag else 0.0
-    drag = kxy != 0.0 or kz != 0.0
 
     def deriv(b1, b2, b3, b4, px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4):  # noqa
         if lag:
@@ -97,8 +131,8 @@ def make_stage_derivative(params: PlantParams, rates: Callable):  # noqa: ANN201
             ax += r11 * fx + r12 * fy + r13 * fz
             ay += r21 * fx + r22 * fy + r23 * fz
             az += r31 * fx + r32 * fy + r33 * fz
-        if cpar:
-            sp = math.sqrt(vx * vx + vy * vy + vz * vz) * cpar
+        if parasitic:
+            sp = sqrt(vx * vx + vy * vy + vz * vz) * cpar
             ax -= sp * vx
             ay -= sp * vy
             az -= sp * vz

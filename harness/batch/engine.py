@@ -8,7 +8,8 @@ sample is taken every record interval, a lane whose duration is reached stops as
 plant over [t, t + 1 ms). Stopped lanes leave the arrays; the batch goes on with the rest.
 
 Lanes are grouped by what must be shared: the controller release, the plant's structural settings
-(harness.batch.plant.PlantKind) and the PWM source. Each group is one engine; results come back in the order
+(harness.batch.plant.PlantKind: with the issue-11 effects of the literature and best presets, their
+structure too) and the PWM source. Each group is one engine; results come back in the order
 of the configs.
 """
 
@@ -20,10 +21,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from crazyflie_plant.params import effects_on, params_for_preset
+from crazyflie_plant.params import params_for_preset
 
+from harness.batch.effects import make_batch_plant
 from harness.batch.metrics import LogTarget, Metrics
-from harness.batch.plant import BatchPlant, PlantKind
+from harness.batch.plant import PlantKind
 from harness.batch.twin import DIAGNOSTICS, BatchStabilizer
 from harness.cosim.interface import STATE_SIGNALS
 from harness.cosim.loop import MAX_SPEED, MAX_TILT_RAD
@@ -110,7 +112,7 @@ class _Group:
         self.columns = (*RECORD_COLUMNS, *diagnostics)
         first = configs[0]
         self.pwm_source = first.pwm_source
-        self.plant = BatchPlant(params)
+        self.plant = make_batch_plant(params)
         self.twin = BatchStabilizer(first.release, [c.controller for c in configs])
         self.metrics = Metrics(len(configs), target)
         self.duration = np.array([c.duration_ms for c in configs], dtype=np.int64)
@@ -275,14 +277,6 @@ def run_batch(
             p = cache[key] = params_for_preset(c.preset, **c.plant)
         except TypeError:  # an unhashable override value: validated (and rejected) below
             p = params_for_preset(c.preset, **c.plant)
-        if effects_on(p):
-            # the lanes carry only the paper plant's physics; drag, the cubic map and the other effects of
-            # the literature/best presets would be silently left out
-            raise ValueError(
-                f"config {i} ({c.label or c.preset}): the batched engine models the paper-simulink, "
-                "paper-text and paper-lag plants only; this one has effects on (drag, thrust map, imbalance, "
-                "delay or ocv-ir battery): fly it through the FMUs or harness.cosim.inprocess"
-            )
         params.append(p)
         groups.setdefault((c.release, PlantKind.of(p), c.pwm_source), []).append(i)
     out: list[LaneResult | None] = [None] * len(configs)

@@ -8,9 +8,11 @@ inertia. sin, cos, atan2 and asin are glibc's through harness.batch.vlibm, as ma
 helpers that are plain arithmetic (rigid_body.quat_mul, model._invert3) take the arrays as they are, so that
 math stays written once.
 
-Structural settings (attitude update, motor lag on or off, battery model, floor, dt_max) are one per batch;
-run_batch groups lanes by them. The battery models are functions of time only, so each voltage is computed
-once per stage for all lanes, by the same scalar expression as crazyflie_plant.battery.
+Structural settings (attitude update, motor lag on or off, battery model, floor, dt_max, and the effects'
+structure: PlantKind) are one per batch; run_batch groups lanes by them. The paper's battery models are
+functions of time only, so each voltage is computed once per stage for all lanes, by the same scalar
+expression as crazyflie_plant.battery. The plant with issue-11 effects (crazyflie_plant.effects) is
+harness/batch/effects.py, built on this class.
 """
 
 from __future__ import annotations
@@ -20,8 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from crazyflie_plant.battery import DOUBLE_EXP, POLY_COEFFS
+from crazyflie_plant.effects import StageStructure
 from crazyflie_plant.model import _invert3
-from crazyflie_plant.params import PlantParams
+from crazyflie_plant.params import PlantParams, effects_on
 from crazyflie_plant.rigid_body import quat_mul  # plain arithmetic: the scalar code serves arrays as it is
 from crazyflie_plant.rotors import RPM_TO_RAD_S
 
@@ -36,22 +39,36 @@ _LANE_FLOATS = (
 
 @dataclass(frozen=True)
 class PlantKind:
-    """What must be equal across the lanes of one batch plant."""
+    """What must be equal across the lanes of one batch plant: the settings that decide which operations run.
+
+    effects: any issue-11 effect on (params.effects_on; harness/batch/effects.py models them); drag and
+    parasitic: the stage derivative's branches (crazyflie_plant.effects.StageStructure); delay_ms: the motor
+    transport delay, whole ms."""
 
     attitude: str
     lag: bool
     battery: str
     ground: bool
     dt_max: float
+    effects: bool = False
+    drag: bool = False
+    parasitic: bool = False
+    thrust_map: str = "eq13"
+    delay_ms: int = 0
 
     @staticmethod
     def of(p: PlantParams) -> PlantKind:
-        return PlantKind(p.attitude, p.tau_motor > 0.0, p.battery, p.ground, p.dt_max)
+        stage = StageStructure.of(p)
+        return PlantKind(
+            p.attitude, p.tau_motor > 0.0, p.battery, p.ground, p.dt_max,
+            effects_on(p), stage.drag, stage.parasitic, p.thrust_map, round(p.motor_delay * 1000.0),
+        )  # fmt: skip
 
 
 def _voltage_fn(battery: str):
-    """V(t) of a time-only battery model, as crazyflie_plant.battery computes it (None: per-lane constant)."""
-    if battery == "polynomial":
+    """V(t) of a time-only battery model, as crazyflie_plant.battery computes it (None: per-lane constant).
+    For ocv-ir: eq. (12), the time part of its open-circuit voltage (the load term: batch/effects.py)."""
+    if battery in ("polynomial", "ocv-ir"):
         c5, c4, c3, c2, c1, c0 = POLY_COEFFS
 
         def poly(t: float) -> float:
@@ -159,14 +176,32 @@ def normalised(qw, qx, qy, qz):
     return qw * n, qx * n, qy * n, qz * n
 
 
+def touch_down(state: dict, down: np.ndarray) -> None:
+    """ground.touchdown on the lanes of `down`, in place: z, v and ω zero, level with the yaw kept."""
+    qw, qx, qy, qz = state["qw"], state["qx"], state["qy"], state["qz"]
+    _, _, yaw = quat_to_euler(qw[down], qx[down], qy[down], qz[down])
+    level = quat_from_yaw(yaw)
+    for name in ("pz", "vx", "vy", "vz", "wp", "wq", "wr"):
+        state[name][down] = 0.0
+    for name, value in zip(("qw", "qx", "qy", "qz"), level, strict=True):
+        state[name][down] = value
+
+
 class BatchPlant(Lanes):
-    """N plants of one PlantKind. set_pwm(m1..m4 arrays), do_step(t, h); outputs are array attributes."""
+    """N plants of one PlantKind without effects (the paper's plant; effects: harness/batch/effects.py).
+    set_pwm(m1..m4 arrays), do_step(t, h); outputs are array attributes."""
+
+    models_effects = False
 
     def __init__(self, params: list[PlantParams]) -> None:
         kind = PlantKind.of(params[0])
         for i, p in enumerate(params):
             if PlantKind.of(p) != kind:
                 raise ValueError(f"lane {i}: plant kind {PlantKind.of(p)} differs from lane 0's {kind}")
+        if kind.effects and not self.models_effects:
+            raise ValueError(
+                "these lanes have issue-11 effects on: use harness.batch.effects.BatchEffectsPlant"
+            )
         if kind.attitude not in ("quaternion-rk4", "seed-per-ms"):
             raise ValueError(f"unknown attitude mode {kind.attitude!r}")
         self.kind = kind
@@ -202,6 +237,15 @@ class BatchPlant(Lanes):
         return self.v_constant if self._volt is None else self._volt(t)
 
     def reset(self) -> None:
+        self._reset_body()
+        m0 = np.zeros(self.mass.shape, dtype=np.int64)
+        self.set_pwm(m0, m0, m0, m0)
+        s0 = self.voltage(0.0) / self.v_nominal
+        self.o1, self.o2, self.o3, self.o4 = (b * s0 for b in self.base)
+        self.update_outputs(0.0)
+
+    def _reset_body(self) -> None:
+        """Position, velocity, attitude, rates and floor contact at their initial values (Plant.reset)."""
         self.px, self.py, self.pz = self.x0.copy(), self.y0.copy(), self.z0.copy()
         zero = np.zeros_like(self.mass)
         self.vx, self.vy, self.vz = zero.copy(), zero.copy(), zero.copy()
@@ -210,11 +254,6 @@ class BatchPlant(Lanes):
         self.wp = np.where(self.on_ground, 0.0, self.p0)
         self.wq = np.where(self.on_ground, 0.0, self.q0)
         self.wr = np.where(self.on_ground, 0.0, self.r0)
-        m0 = np.zeros(self.mass.shape, dtype=np.int64)
-        self.set_pwm(m0, m0, m0, m0)
-        s0 = self.voltage(0.0) / self.v_nominal
-        self.o1, self.o2, self.o3, self.o4 = (b * s0 for b in self.base)
-        self.update_outputs(0.0)
 
     # ------------------------------------------------------------------ inputs
     def set_pwm(self, m1, m2, m3, m4) -> None:
@@ -348,13 +387,7 @@ class BatchPlant(Lanes):
             if rest is not None:
                 down &= ~rest
             if down.any():
-                qw, qx, qy, qz = new["qw"], new["qx"], new["qy"], new["qz"]
-                _, _, yaw = quat_to_euler(qw[down], qx[down], qy[down], qz[down])
-                level = quat_from_yaw(yaw)
-                for name in ("pz", "vx", "vy", "vz", "wp", "wq", "wr"):
-                    new[name][down] = 0.0
-                for name, value in zip(("qw", "qx", "qy", "qz"), level, strict=True):
-                    new[name][down] = value
+                touch_down(new, down)
             self.on_ground = down if rest is None else (rest | down)
         for name, value in new.items():
             setattr(self, name, value)

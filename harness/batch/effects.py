@@ -1,0 +1,206 @@
+"""The plant with the issue-11 effects over N lanes: crazyflie_plant.effects.EffectsPlant on float64 arrays.
+
+The stage derivative is the scalar model's own function, crazyflie_plant.effects.make_stage_derivative, called
+with one float64 array per parameter, numpy's sqrt (correctly rounded, as math.sqrt) and the lanes' shared
+StageStructure (the kind's lag / drag / parasitic flags), so that math is written once. Around it, the scalar
+EffectsPlant's branches become masks, term for term in its order:
+- the floor: lanes with on_ground and the stage-1 thrust <= m·g are held (their body rates of change are 0,
+  so their body state gets the scalar's y + h/6·0); the others fly, are renormalised and may touch down;
+- steady speeds (thrust.steady_speed): eq. (13)'s motor stop at PWM 0, the cubic map's f > 0 clamp;
+- the ocv-ir battery (battery.OcvIrBattery): per-lane voltage from the lane's shaft power, disc > 0;
+- the motor transport delay: one FIFO of (time, PWM arrays) per batch (the delay is part of PlantKind).
+Constants that the scalar plant derives once (κ, the power gains, the battery's r, 1/η, hover drop) are
+computed per lane by the scalar code itself and stored as columns.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+from crazyflie_plant.battery import OcvIrBattery
+from crazyflie_plant.effects import StageStructure, hover_shaft_power, make_stage_derivative
+from crazyflie_plant.params import PlantParams, torque_coefficient
+from crazyflie_plant.rotors import RPM_TO_RAD_S
+from crazyflie_plant.thrust import CUBIC_THRUST, PWM_FULL_SCALE
+
+from harness.batch.lanes import column
+from harness.batch.plant import BatchPlant, PlantKind, quat_to_euler, touch_down
+
+# the PlantParams floats make_stage_derivative reads besides BatchPlant's columns
+_STAGE_FLOATS = (
+    "k_aero_xy", "k_aero_z", "drag_scale", "cda", "rho_air",
+    *(f"{kind}_scale_{i}" for kind in ("thrust", "torque") for i in range(1, 5)),
+    "torque_offset_x", "torque_offset_y", "torque_offset_z",
+)  # fmt: skip
+_Y = ("px", "py", "pz", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "wp", "wq", "wr", "o1", "o2", "o3", "o4")
+
+
+def _held(k: tuple, held: np.ndarray | None) -> tuple:
+    """A stage derivative with the body's 13 rates of change zero on the held lanes (effects._HELD)."""
+    return k if held is None else (*(np.where(held, 0.0, r) for r in k[:13]), *k[13:])
+
+
+class BatchEffectsPlant(BatchPlant):
+    """N EffectsPlants of one PlantKind (effects on). set_pwm(m1..m4 arrays), do_step(t, h)."""
+
+    models_effects = True
+
+    def __init__(self, params: list[PlantParams]) -> None:
+        self.stage = {
+            name: column([float(getattr(p, name)) for p in params], np.float64) for name in _STAGE_FLOATS
+        }
+        self.kappa = column([torque_coefficient(p) for p in params], np.float64)
+        gains = [
+            tuple(torque_coefficient(p) * getattr(p, f"torque_scale_{i}") for i in range(1, 5))
+            for p in params
+        ]
+        self.power_gains = tuple(column([g[i] for g in gains], np.float64) for i in range(4))
+        batteries = [
+            OcvIrBattery(p.r_internal, p.p_elec_hover, p.v_nominal, hover_shaft_power(p) / p.p_elec_hover)
+            for p in params
+        ]
+        self.ocv_r = column([b.r for b in batteries], np.float64)
+        self.ocv_inv_eta = column([b.inv_eta for b in batteries], np.float64)
+        self.ocv_drop = column([b.hover_drop for b in batteries], np.float64)
+        self.inv_kt = column([1.0 / p.k_t for p in params], np.float64)
+        self.gain = column([RPM_TO_RAD_S / p.v_nominal for p in params], np.float64)
+        kind = PlantKind.of(params[0])
+        self._delay = kind.delay_ms / 1000.0  # EffectsPlant: round(motor_delay * 1000) / 1000
+        self._cubic = None if kind.thrust_map == "eq13" else CUBIC_THRUST[kind.thrust_map]
+        super().__init__(params)
+
+    def _derive(self) -> None:
+        super()._derive()
+        self._deriv = self._make_deriv()
+
+    def _make_deriv(self):  # noqa: ANN202 - the scalar model's closure
+        fields = {name: getattr(self, name) for name in ("mass", "k_t", "d", "tau_motor", "j_rotor")}
+        lanes = SimpleNamespace(**fields, **self.stage)
+        k = self.kind
+        structure = StageStructure(k.lag, k.drag, k.parasitic)
+        return make_stage_derivative(lanes, self._rates, structure, self.kappa, np.sqrt)
+
+    def keep(self, index: np.ndarray) -> None:
+        super().keep(index)
+        self._deriv = self._make_deriv()  # its closure holds the arrays of the lanes before
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        self._reset_body()
+        self._t_out = 0.0
+        self.fifo: list = []
+        zero = np.zeros(self.mass.shape)
+        self.pwm = (zero, zero, zero, zero)
+        with np.errstate(invalid="ignore"):  # the cubic map's sqrt of f <= 0, not selected
+            self.o1, self.o2, self.o3, self.o4 = self._speeds(self.volt(0.0, 0.0))
+            self.update_outputs(0.0)
+
+    # ------------------------------------------------------------------ inputs
+    def set_pwm(self, m1, m2, m3, m4) -> None:
+        """PWM per lane; with motor_delay they act that much later (queued with the last output time)."""
+        pwm = tuple(np.array(m, dtype=np.float64) for m in (m1, m2, m3, m4))  # a copy: the queue keeps it
+        if self._delay > 0.0:
+            self.fifo.append((self._t_out, pwm))
+        else:
+            self.pwm = pwm
+
+    # ------------------------------------------------------------------ the laws
+    def volt(self, t: float, power):
+        """The battery voltage per lane at the shaft power (OcvIrBattery.voltage), or the time-only law's."""
+        if self.kind.battery != "ocv-ir":
+            return self.voltage(t)
+        ocv = self._volt(t) + self.ocv_drop
+        disc = ocv * ocv - 4.0 * self.ocv_r * power * self.ocv_inv_eta
+        return np.where(disc > 0.0, 0.5 * (ocv + np.sqrt(disc)), 0.5 * ocv)
+
+    def shaft_power(self):
+        """EffectsPlant._shaft_power: Σ g_i·|ω_i|³ for the ocv-ir battery, else 0."""
+        if self.kind.battery != "ocv-ir":
+            return 0.0
+        g1, g2, g3, g4 = self.power_gains
+        o1, o2, o3, o4 = np.abs(self.o1), np.abs(self.o2), np.abs(self.o3), np.abs(self.o4)
+        return g1 * o1 * o1 * o1 + g2 * o2 * o2 * o2 + g3 * o3 * o3 * o3 + g4 * o4 * o4 * o4
+
+    def _speeds(self, v) -> tuple:
+        """thrust.steady_speed per motor at voltage v: eq. (13) with its motor stop, or the cubic map."""
+        out = []
+        if self._cubic is None:
+            for m in self.pwm:
+                b = (self.rpm_per_pwm * m + self.rpm_offset) * self.gain * v
+                if self._any_stops:
+                    b = np.where(self.stops & (m <= 0), 0.0, b)
+                out.append(b)
+            return tuple(out)
+        c0, c1, c2, c3 = self._cubic
+        inv_full = 1.0 / PWM_FULL_SCALE
+        for m in self.pwm:
+            u = m * inv_full * v
+            f = c0 + u * (c1 + u * (c2 + u * c3))
+            out.append(np.where(f > 0.0, np.sqrt(f * self.inv_kt), 0.0))
+        return tuple(out)
+
+    # ------------------------------------------------------------------ stepping
+    def do_step(self, t: float, h: float) -> None:
+        fifo = self.fifo
+        # EffectsPlant.do_step: a command received at t_r acts from t_r + delay (1 µs slack)
+        while fifo and fifo[0][0] + self._delay <= t + 1e-6:
+            self.pwm = fifo.pop(0)[1]
+        n = max(1, math.ceil(h / self.kind.dt_max - 1e-9))
+        dt = h / n
+        with np.errstate(all="ignore"):  # a diverging lane may overflow; it is stopped by the engine
+            self._run_rk4(t, dt, n)
+            self.update_outputs(t + h)
+
+    def _run_rk4(self, t: float, dt: float, n: int) -> None:
+        deriv, volt, speeds, weight, lag = self._deriv, self.volt, self._speeds, self.weight, self.kind.lag
+        y = [getattr(self, name) for name in _Y]
+        on_ground = self.on_ground
+        power = self.shaft_power()
+        h2, h6 = 0.5 * dt, dt / 6.0
+        for k in range(n):
+            tk = t + k * dt
+            sa, sb, sc = speeds(volt(tk, power)), speeds(volt(tk + h2, power)), speeds(volt(tk + dt, power))
+            k1 = deriv(*sa, *y)
+            held = on_ground & (k1[17] <= weight) if on_ground.any() else None
+            if held is not None and not held.any():
+                held = None
+            # held lanes: the body's arguments are y (+ h·0), which the rotor rates of change do not read
+            k1 = _held(k1, held)
+            k2 = _held(deriv(*sb, *[a + h2 * b for a, b in zip(y, k1, strict=False)]), held)
+            k3 = _held(deriv(*sb, *[a + h2 * b for a, b in zip(y, k2, strict=False)]), held)
+            k4 = _held(deriv(*sc, *[a + dt * b for a, b in zip(y, k3, strict=False)]), held)
+            y = [a + h6 * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=False)]
+            if not lag:
+                y[13:17] = sc
+            qw, qx, qy, qz = y[6:10]
+            inv = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+            q = (qw * inv, qx * inv, qy * inv, qz * inv)
+            y[6:10] = q if held is None else [np.where(held, a, b) for a, b in zip(y[6:10], q, strict=True)]
+            down = (y[2] < 0.0) if self.kind.ground else np.zeros(y[2].shape, dtype=bool)
+            if held is not None:
+                down &= ~held
+            if down.any():
+                state = dict(zip(_Y, y, strict=True))
+                touch_down(state, down)
+                y = [state[name] for name in _Y]
+            on_ground = down if held is None else (held | down)
+        for name, value in zip(_Y, y, strict=True):
+            setattr(self, name, value)
+        self.on_ground = on_ground
+
+    # ------------------------------------------------------------------ outputs
+    def update_outputs(self, t: float) -> None:
+        self._t_out = t
+        self.x, self.y, self.z = self.px, self.py, self.pz
+        self.roll, self.pitch, self.yaw = quat_to_euler(self.qw, self.qx, self.qy, self.qz)
+        self.p, self.q, self.r = self.wp, self.wq, self.wr
+        v = self.volt(t, self.shaft_power())
+        self.vbat = v if isinstance(v, np.ndarray) else np.full(self.mass.shape, v)
+        self.omega1, self.omega2, self.omega3, self.omega4 = self.o1, self.o2, self.o3, self.o4
+
+
+def make_batch_plant(params: list[PlantParams]) -> BatchPlant:
+    """The batch plant of the lanes' kind: BatchEffectsPlant with any issue-11 effect on, else BatchPlant."""
+    return (BatchEffectsPlant if PlantKind.of(params[0]).effects else BatchPlant)(params)
