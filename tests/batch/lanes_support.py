@@ -16,7 +16,9 @@ DIAGNOSTICS = (
     "att_sp_roll", "att_sp_pitch", "att_sp_yaw", "rate_sp_roll", "rate_sp_pitch", "rate_sp_yaw",
     "gyro_x", "gyro_y", "gyro_z", "actuator_thrust", "log_cmd_thrust", "u1", "u2", "u3", "u4",
 )  # fmt: skip
-PRESETS = ("paper-simulink", "paper-text", "paper-lag")
+PRESETS = ("paper-simulink", "paper-text", "paper-lag", "literature", "best")
+# the presets with a motor lag, whose time constant and rotor inertia the lanes vary
+LAGGED = ("paper-lag", "literature", "best")
 
 
 def _schedule(rng: np.random.Generator, duration_ms: int, start_ms: int) -> SetpointSchedule:
@@ -62,7 +64,7 @@ def varied_lanes(release: str, preset: str, n: int, duration_ms: int, seed: int)
             "z0": 0.0 if on_floor else float(rng.uniform(0.3, 0.7)),
             "yaw0": float(rng.uniform(-math.pi, math.pi)),
         }
-        if preset == "paper-lag":
+        if preset in LAGGED:
             plant["tau_motor"] = 0.051 * float(rng.uniform(0.8, 1.2))
             if i % 4 == 1:
                 plant["j_rotor"] = 0.0

@@ -1,11 +1,12 @@
 """Each batch lane equals a scalar run of the same lane (harness.cosim.inprocess.run_direct), bit for bit
 (issue 14).
 
-Lanes differ in mass, inertia, start state, rotor lag and inertia (best), firmware gains and setpoints; some
-start on the floor with the motors off, one flips (its rate loop has the wrong sign) and must stop at the tick
-the scalar run stops, one saturates its motors, some cut the motors mid-air. Every release (2023.11, 2026.08,
-seed-simulink with both PWM sources) is flown on every plant preset. The default run is short; the full one
-(64 lanes, 10 s) is marked slow.
+Lanes differ in mass, inertia, start state, rotor lag and inertia (paper-lag, literature, best), firmware
+gains and setpoints; some start on the floor with the motors off, one flips (its rate loop has the wrong
+sign) and must stop at the tick the scalar run stops, one saturates its motors, some cut the motors mid-air.
+Every release (2023.11, 2026.08, seed-simulink with both PWM sources) is flown on every plant preset, the
+effects of literature and best included (test_batch_effects.py varies the effects themselves). The default
+run is short; the full one (64 lanes, 10 s) is marked slow.
 """
 
 from __future__ import annotations

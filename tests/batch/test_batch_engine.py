@@ -28,15 +28,16 @@ def log():
     return load_flight_log(DEFAULT_LOG)
 
 
-def _lane(log, plant: dict | None = None, **controller) -> LaneConfig:
+def _lane(log, plant: dict | None = None, preset: str = "paper-text", **controller) -> LaneConfig:
     schedule = schedule_from_table(log, "validation log")
     pose = {**INITIAL_POSE, **(plant or {})}
-    return LaneConfig(schedule, DURATION_MS, "paper-text", "2023.11", pose, controller)
+    return LaneConfig(schedule, DURATION_MS, preset, "2023.11", pose, controller)
 
 
-def test_rmse_equals_the_validations(log) -> None:
-    got = run_batch([_lane(log)], log=log)[0]
-    plant, ctrl = make_models("paper-text", "2023.11", INITIAL_POSE)
+@pytest.mark.parametrize("preset", ["paper-text", "best"])  # best: the default plant, with its effects
+def test_rmse_equals_the_validations(log, preset) -> None:
+    got = run_batch([_lane(log, preset=preset)], log=log)[0]
+    plant, ctrl = make_models(preset, "2023.11", INITIAL_POSE)
     scalar = run_direct(plant, ctrl, schedule_from_table(log, "log"), DURATION_MS, progress=False)
     want = rmse_against_log(scalar, log)
     assert got.metrics["rmse_samples"] == DURATION_MS // 10 + 1
@@ -90,7 +91,10 @@ def test_a_diverging_lane_stops_alone() -> None:
 
 def test_lanes_of_different_kinds_come_back_in_order() -> None:
     schedule, _ = load_setpoints(DEFAULT_LOG)
-    kinds = [("paper-text", "2023.11"), ("paper-simulink", "seed-simulink"), ("paper-lag", "2026.08")]
+    kinds = [
+        ("paper-text", "2023.11"), ("paper-simulink", "seed-simulink"), ("paper-lag", "2026.08"),
+        ("best", "2023.11"), ("literature", "seed-simulink"),
+    ]  # fmt: skip
     lanes = [
         LaneConfig(schedule, 300 + 100 * i, p, r, dict(INITIAL_POSE), label=f"{p}/{r}")
         for i, (p, r) in enumerate(kinds * 2)
@@ -149,10 +153,3 @@ def test_rmse_wraps_the_yaw_error() -> None:
     metrics = Metrics(1, LogTarget(log))
     metrics.sample(0, plant, np.zeros((1, 4), dtype=np.int64))
     assert metrics.lane(0)["rmse"]["yaw_deg"] == pytest.approx(2.0, abs=1e-9)
-
-
-@pytest.mark.parametrize("preset", ["literature", "best"])
-def test_a_plant_with_effects_the_lanes_do_not_model_is_refused(log, preset) -> None:
-    lane = LaneConfig(schedule_from_table(log, "log"), 100, preset, "2023.11", dict(INITIAL_POSE))
-    with pytest.raises(ValueError, match="effects on"):
-        run_batch([lane])
