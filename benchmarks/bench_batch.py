@@ -1,11 +1,13 @@
 """Speed of the batched engine (harness.batch) beside the scalar direct path, on one core (issue 14).
 
 The flight is the validation flight (data/flight230_validation.csv setpoints, 100 Hz, held; start at
-(0, 0, 0.5) m) in the firmware-2023.11 configuration (release 2023.11, plant paper-text) and in best (2023.11,
-plant best). For each N (default 1, 64, 1024, 4096) one child process flies N lanes whose rate-loop gains
-differ slightly (a sweep's shape: every lane does the full work), with the metrics on (RMSE against the log,
-max tilt and speed, saturation) and no trajectory recorded. Beside them, one child flies the same flight
-through harness.direct (the scalar models, one flight at a time).
+(0, 0, 0.5) m) in the validation configurations firmware-2023.11 (release 2023.11, the paper's plant
+paper-text), paper-lag (2023.11, paper-text with the 51 ms rotor lag) and best (2023.11, the project's
+default plant, with the issue-11 effects: harness/batch/effects.py). For each N (default 1, 64, 1024, 4096)
+one child process flies N lanes whose rate-loop gains differ slightly (a sweep's shape: every lane does the
+full work), with the metrics on (RMSE against the log, max tilt and speed, saturation) and no trajectory
+recorded. Beside them, one child flies the same flight through harness.direct (the scalar models, one flight
+at a time).
 
 Per case: wall and CPU seconds, aggregate real-time factor (lanes x flight / wall, and / CPU), microseconds
 per lane-tick, and the child's peak memory (ru_maxrss). Each child is one single-threaded process (BLAS and
@@ -33,7 +35,11 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 DEFAULT_JSON = REPO / "results" / "bench" / "bench_batch.json"
-CONFIGS = {"firmware-2023.11": ("2023.11", "paper-text"), "paper-lag": ("2023.11", "paper-lag")}
+CONFIGS = {
+    "firmware-2023.11": ("2023.11", "paper-text"),
+    "paper-lag": ("2023.11", "paper-lag"),
+    "best": ("2023.11", "best"),
+}
 LANES = (1, 64, 1024, 4096)
 FLIGHT_S = 230.0
 TARGET_RTF = 1000.0
