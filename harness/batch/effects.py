@@ -107,7 +107,7 @@ class BatchEffectsPlant(BatchPlant):
             self.pwm = pwm
 
     # ------------------------------------------------------------------ the laws
-    def volt(self, t: float, power):
+    def volt(self, t: float, power: float | np.ndarray) -> float | np.ndarray:
         """The battery voltage per lane at the shaft power (OcvIrBattery.voltage), or the time-only law's."""
         if self.kind.battery != "ocv-ir":
             return self.voltage(t)
@@ -115,7 +115,7 @@ class BatchEffectsPlant(BatchPlant):
         disc = ocv * ocv - 4.0 * self.ocv_r * power * self.ocv_inv_eta
         return np.where(disc > 0.0, 0.5 * (ocv + np.sqrt(disc)), 0.5 * ocv)
 
-    def shaft_power(self):
+    def shaft_power(self) -> float | np.ndarray:
         """EffectsPlant._shaft_power: Σ g_i·|ω_i|³ for the ocv-ir battery, else 0."""
         if self.kind.battery != "ocv-ir":
             return 0.0
@@ -123,7 +123,7 @@ class BatchEffectsPlant(BatchPlant):
         o1, o2, o3, o4 = np.abs(self.o1), np.abs(self.o2), np.abs(self.o3), np.abs(self.o4)
         return g1 * o1 * o1 * o1 + g2 * o2 * o2 * o2 + g3 * o3 * o3 * o3 + g4 * o4 * o4 * o4
 
-    def _speeds(self, v) -> tuple:
+    def _speeds(self, v: float | np.ndarray) -> tuple:
         """thrust.steady_speed per motor at voltage v: eq. (13) with its motor stop, or the cubic map."""
         out = []
         if self._cubic is None:

@@ -6,8 +6,8 @@ Each effect set below is flown twice: once from the floor (the floor hold with t
 the lift-off) and once dropped from the air with the motors off until its setpoints start (a touchdown, then
 a take-off). The sets cover rotor drag and its scale, parasitic drag, per-motor thrust and torque scales,
 torque offsets, the transport delay, the ocv-ir battery, both cubic thrust maps and eq. (13) with and without
-its motor stop, no motor lag, no rotor drag, no parasitic drag, κ = k_q, a constant battery, no floor, and a
-single effect on the paper-text plant.
+its motor stop, no motor lag, no rotor drag, no parasitic drag, κ = k_q, a constant battery, no floor, three
+substeps per step, and a single effect on the paper-text plant.
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ EFFECT_SETS = (
     {"thrust_to_torque": 0.0, "battery": "constant", "v_constant": 3.9},
     {**NO_LAG, "motor_delay": 0.002, "thrust_map": "cubic-2.1+", "battery": "ocv-ir"},
     {"ground": False, "drag_scale": 0.5},
+    {"dt_max": 0.0004, "motor_delay": 0.001},  # three RK4 substeps per 1 ms step
 )
 
 
