@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--engine", default="inprocess", choices=ENGINES,
         help="inprocess: each flight in its own process (--jobs); batched: the Jacobian's flights as lanes "
-        "of one harness.batch run (same residuals bit for bit; paper-* presets, paper or log start)",
+        "of one harness.batch run (same residuals bit for bit; paper or log start)",
     )  # fmt: skip
     p.add_argument("--strict", action="store_true", help="exit 3 on an unidentifiable parameter")
     p.add_argument("--out", required=True, help="params.json to write")

@@ -24,10 +24,10 @@ from harness.sweep.flight import STATUS, FlightContext, _k_q, failed_row
 from harness.validation.flightmetrics import flight_metrics, rmse_metrics
 
 RECORD_INTERVAL_MS = 10  # the sweep's sample interval: run_flight's default, which the FMI engine uses
-DEFAULT_BATCH_SIZE = (
-    1024  # lanes per batch: from about a thousand lanes on, the per-tick dispatch is paid off
-)
-TRACE_BUDGET_BYTES = 512 * 2**20  # per batch (so per worker): a longer flight gets fewer lanes per batch
+DEFAULT_BATCH_SIZE = 1024  # lanes per batch: from about a thousand lanes on, the per-tick dispatch is paid off
+# per batch, so per worker process: 686 lanes of the 230 s flight (3.1 MB of samples each); a longer flight gets
+# fewer lanes per batch. The rows need the samples (step metrics are defined on the trajectory).
+TRACE_BUDGET_BYTES = 2 * 2**30
 LANE_STATUS = {"ok": STATUS["ok"], "diverged": STATUS["diverged"], "model-error": STATUS["fmu-error"]}
 
 
@@ -50,7 +50,6 @@ def lane_config(ctx: FlightContext, task: dict[str, Any]):
 
 def check_batchable(ctx: FlightContext, tasks: list[dict[str, Any]], models: dict[str, str]) -> None:
     """Refuse, before anything flies, a sweep the batched engine cannot fly exactly as the FMUs would."""
-    from crazyflie_plant.params import effects_on, params_for_preset
     from crazyflie_twin.profiles import DEFAULT_PROPELLERS
 
     from harness.sweep.fmu_params import PROJECT_CONTROLLER, PROJECT_PLANT
@@ -64,11 +63,6 @@ def check_batchable(ctx: FlightContext, tasks: list[dict[str, Any]], models: dic
         lane = lane_config(ctx, task)
         if lane.controller.pop("propellers", DEFAULT_PROPELLERS) != DEFAULT_PROPELLERS:
             raise ValueError("engine 'batched' flies the default propellers only; use --engine fmi")
-        if effects_on(params_for_preset(lane.preset, **lane.plant)):
-            raise ValueError(
-                f"engine 'batched' cannot fly plant preset '{lane.preset}' with effects on (drag, thrust "
-                "map, imbalance, delay or ocv-ir battery) yet; use --engine fmi"
-            )
 
 
 def lanes_per_batch(duration_s: float, batch_size: int) -> int:

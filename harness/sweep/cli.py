@@ -22,11 +22,11 @@ def add_sweep_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--engine", default="fmi",
         help="fmi (each flight through the FMUs, default) or batched (many flights as numpy lanes of "
-        "harness.batch, bit-identical rows; the paper-simulink, paper-text and paper-lag plants)",
+        "harness.batch, bit-identical rows)",
     )  # fmt: skip
     p.add_argument(
         "--batch-size", type=int, metavar="N",
-        help="batched: flights per batch (default 1024, fewer when a batch's samples would pass 512 MB)",
+        help="batched: flights per batch (default 1024, fewer when a batch's samples would pass 2 GiB)",
     )  # fmt: skip
     p.add_argument("--keep-trajectories", action="store_true", help="keep each flight's CSV in DIR")
     p.add_argument("--quiet", action="store_true", help="no progress line")

@@ -110,11 +110,12 @@ def test_a_batched_sweep_resumes_an_fmi_sweep_with_the_same_table(grid_runs, tmp
     pd.testing.assert_frame_equal(comparable(table), comparable(fmi), check_exact=True)
 
 
-def test_a_plant_with_effects_is_refused_before_anything_flies(built_fmus, tmp_path):
-    spec = write_spec(tmp_path)  # preset best: drag and the cubic map, not in the batched plant yet
-    with pytest.raises(ValueError, match="cannot fly plant preset 'best'"):
-        run_sweep(spec, out=tmp_path / "out", engine="batched", progress=False)
-    assert not list((tmp_path / "out" / "parts").glob("*.parquet"))
+def test_the_default_plant_with_its_effects_gives_the_fmi_rows(local_run, small_spec, tmp_path):
+    # preset best: rotor drag, the cubic thrust map, the fitted lag and rotor inertia (harness/batch/effects.py)
+    _, fmi = local_run
+    table = run_sweep(small_spec, out=tmp_path / "out", engine="batched", jobs=1, progress=False)
+    assert set(table["status"]) == set(fmi["status"])
+    pd.testing.assert_frame_equal(comparable(table), comparable(fmi), check_exact=True)
 
 
 def test_batches_hold_one_release_and_preset_and_feed_every_worker():
@@ -127,6 +128,7 @@ def test_batches_hold_one_release_and_preset_and_feed_every_worker():
     out = batches(tasks, 1024, 2)
     assert [[t["flight_id"] for t in b["batch"]] for b in out] == [["0", "1", "2"], ["3", "4"], ["5"], ["6"]]
     assert [len(b["batch"]) for b in batches(tasks[:5], 2, 1)] == [2, 2, 1]
-    # 230 s at 10 ms: 23 001 samples of 17 float64 columns, 3.1 MB per lane, within 512 MB
-    assert lanes_per_batch(230.0, 1024) == 512 * 2**20 // (23001 * 17 * 8)
+    # 230 s at 10 ms: 23 001 samples of 17 float64 columns, 3.1 MB per lane; 686 lanes fit in 2 GiB, 687 do not
+    assert lanes_per_batch(230.0, 1024) == 686
+    assert 686 * 23001 * 17 * 8 <= 2 * 2**30 < 687 * 23001 * 17 * 8
     assert lanes_per_batch(2.0, 1024) == 1024
