@@ -1,7 +1,7 @@
 """The same gain sweep of the 230 s validation flight through both sweep engines: wall time and flights/min.
 
 The sweep: harness/data/flight230_validation.csv flown with its logged setpoints from the paper start
-(RMSE against the log in every row), firmware 2023.11 on the paper-text plant, N flights whose
+(RMSE against the log in every row), firmware 2023.11 on the paper-text plant (--preset), N flights whose
 pid_rate.roll_kp x pid_rate.roll_kd cover ±20 % of the defaults (250, 2.5) on a grid of ceil(sqrt(N))
 values of each, taken in design order. The batched engine flies all N; the FMI engine flies the first
 --fmi-flights of them (default N; the FMI path costs about 14 s per flight and core), so a large batched
@@ -43,13 +43,13 @@ def points(n: int) -> list[dict[str, float]]:
     return grid[:n]
 
 
-def spec(n: int, duration_s: float | None) -> dict:
+def spec(n: int, duration_s: float | None, preset: str = "paper-text") -> dict:
     from harness.resources import data_file
 
     flight = {"log": str(data_file("flight230_validation.csv")), "start": "paper"}
     if duration_s is not None:
         flight["duration_s"] = duration_s
-    return {"flight": flight, "config": {"release": "2023.11", "preset": "paper-text"}, "points": points(n)}
+    return {"flight": flight, "config": {"release": "2023.11", "preset": preset}, "points": points(n)}
 
 
 def _cpu_s() -> float:
@@ -63,7 +63,7 @@ def run_engine(engine: str, n: int, args: argparse.Namespace) -> tuple[dict, obj
     with tempfile.TemporaryDirectory(prefix=f"cfsim-bench-{engine}-") as tmp:
         cpu0, wall0 = _cpu_s(), time.perf_counter()
         table = run_sweep(
-            spec(n, args.duration), out=Path(tmp) / "out", engine=engine, jobs=args.jobs,
+            spec(n, args.duration, args.preset), out=Path(tmp) / "out", engine=engine, jobs=args.jobs,
             batch_size=args.batch_size if engine == "batched" else None, progress=not args.quiet,
         )  # fmt: skip
         wall, cpu = time.perf_counter() - wall0, _cpu_s() - cpu0
@@ -71,6 +71,8 @@ def run_engine(engine: str, n: int, args: argparse.Namespace) -> tuple[dict, obj
     figures = {
         "flights": n, "wall_s": wall, "cpu_s": cpu, "flights_per_min": 60.0 * n / wall,
         "wall_s_per_flight": wall / n, "status": {str(k): int(v) for k, v in counts.items()},
+        # the largest resident set of any finished worker process so far (Linux: KiB)
+        "peak_worker_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0,
     }  # fmt: skip
     return figures, table
 
@@ -80,6 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--flights", type=int, default=8, help="flights of the batched sweep (8)")
     p.add_argument("--fmi-flights", type=int, help="flights through the FMUs: the first of them (all)")
     p.add_argument("--duration", type=float, help="seconds of the log to fly (default: all 230 s)")
+    p.add_argument("--preset", default="paper-text", help="plant preset (paper-text)")
     p.add_argument("--jobs", type=int, default=2, help="local worker processes (2)")
     p.add_argument("--batch-size", type=int, help="batched: flights per batch (the sweep's default)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
@@ -95,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
                     "load_before": os.getloadavg()},
         "sweep": {"flights": args.flights, "fmi_flights": n_fmi, "duration_s": args.duration or 230.0,
-                  "jobs": args.jobs},
+                  "preset": args.preset, "jobs": args.jobs},
     }  # fmt: skip
     result["batched"], batched = run_engine("batched", args.flights, args)
     if n_fmi:
