@@ -43,13 +43,14 @@ def points(n: int) -> list[dict[str, float]]:
     return grid[:n]
 
 
-def spec(n: int, duration_s: float | None, preset: str = "paper-text") -> dict:
+def spec(n: int, duration_s: float | None, preset: str = "paper-text", first: int | None = None) -> dict:
+    """The sweep of n points, or of its first `first` points (the same gains: a subset of the same grid)."""
     from harness.resources import data_file
 
     flight = {"log": str(data_file("flight230_validation.csv")), "start": "paper"}
     if duration_s is not None:
         flight["duration_s"] = duration_s
-    return {"flight": flight, "config": {"release": "2023.11", "preset": preset}, "points": points(n)}
+    return {"flight": flight, "config": {"release": "2023.11", "preset": preset}, "points": points(n)[:first]}
 
 
 def _cpu_s() -> float:
@@ -58,12 +59,14 @@ def _cpu_s() -> float:
 
 
 def run_engine(engine: str, n: int, args: argparse.Namespace) -> tuple[dict, object]:
+    """Fly the first n flights of the --flights sweep with `engine`."""
     from harness.sweep import run_sweep
 
     with tempfile.TemporaryDirectory(prefix=f"cfsim-bench-{engine}-") as tmp:
         cpu0, wall0 = _cpu_s(), time.perf_counter()
+        flights = spec(args.flights, args.duration, args.preset, n)
         table = run_sweep(
-            spec(n, args.duration, args.preset), out=Path(tmp) / "out", engine=engine, jobs=args.jobs,
+            flights, out=Path(tmp) / "out", engine=engine, jobs=args.jobs,
             batch_size=args.batch_size if engine == "batched" else None, progress=not args.quiet,
         )  # fmt: skip
         wall, cpu = time.perf_counter() - wall0, _cpu_s() - cpu0
@@ -71,9 +74,10 @@ def run_engine(engine: str, n: int, args: argparse.Namespace) -> tuple[dict, obj
     figures = {
         "flights": n, "wall_s": wall, "cpu_s": cpu, "flights_per_min": 60.0 * n / wall,
         "wall_s_per_flight": wall / n, "status": {str(k): int(v) for k, v in counts.items()},
-        # the largest resident set of any finished worker process so far (Linux: KiB)
-        "peak_worker_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0,
     }  # fmt: skip
+    if engine == "batched":  # run first: the largest resident set of its workers (getrusage keeps the max
+        # over every finished child, so a later engine's figure would include this one's)
+        figures["peak_worker_rss_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
     return figures, table
 
 
@@ -103,8 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     result["batched"], batched = run_engine("batched", args.flights, args)
     if n_fmi:
         result["fmi"], fmi = run_engine("fmi", n_fmi, args)
-        mine = batched.iloc[:n_fmi].drop(columns=["wall_s"]).reset_index(drop=True)
-        theirs = fmi.drop(columns=["wall_s"]).reset_index(drop=True)
+        theirs = fmi.drop(columns=["wall_s"]).sort_values("flight_id").reset_index(drop=True)
+        mine = batched.drop(columns=["wall_s"]).set_index("flight_id", drop=False).loc[theirs["flight_id"]]
+        mine = mine.reset_index(drop=True)
         result["rows_equal"] = bool(mine.equals(theirs))
         result["speedup_per_flight"] = (
             result["fmi"]["wall_s_per_flight"] / result["batched"]["wall_s_per_flight"]

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,6 +34,7 @@ from harness.cosim.recorder import DEFAULT_RECORD
 from harness.cosim.setpoints import NULL_SETPOINT, Setpoint, SetpointSchedule
 
 # run_direct's default columns with both in-process models: the contract, the rotor speeds, the thrust
+PROGRESS_TICKS = 100  # how often run_batch's progress callback is called (one Python call per 100 ticks)
 RECORD_COLUMNS = ("t_s", *DEFAULT_RECORD, "omega1", "omega2", "omega3", "omega4", "cmd_thrust")
 
 
@@ -177,6 +179,7 @@ class _Group:
             rows.append(row)
 
     def _stop(self, positions: np.ndarray, status: str, t_ms: int, causes: list[str]) -> None:
+        self.stopped_ms += int(self.duration[positions].sum())
         for k, cause in zip(positions, causes, strict=True):
             lane = int(self.alive[k])
             rows = self.rows.get(lane)
@@ -194,12 +197,17 @@ class _Group:
         self.alive = self.alive[index]
         self.sp = {k: a[index] for k, a in self.sp.items()}
 
-    def run(self) -> None:
+    def run(self, report=None) -> None:  # noqa: ANN001 - report(done_ms) or None
+        """Fly the lanes; report(done_ms), if given, every PROGRESS_TICKS ticks: the lane-milliseconds flown,
+        a stopped lane counting its whole duration."""
+        self.stopped_ms = 0
         plant, twin, metrics = self.plant, self.twin, self.metrics
         limit2 = MAX_SPEED * MAX_SPEED
         interval = self.interval
         seed_pwm = self.pwm_source == "pwm"
         for t_ms in range(int(self.duration.max()) + 1):
+            if report is not None and t_ms % PROGRESS_TICKS == 0:
+                report(self.stopped_ms + t_ms * len(self.alive))
             if not len(self.alive):
                 break
             self._apply_setpoints(t_ms)
@@ -252,6 +260,7 @@ def run_batch(
     record_interval_ms: int = 10,
     diagnostics: tuple[str, ...] = (),
     trace: bool = False,
+    progress: Callable[[int, int], None] | None = None,
 ) -> list[LaneResult]:
     """Fly every config; one LaneResult per config, in order.
 
@@ -259,7 +268,9 @@ def run_batch(
     the recorded lanes and of the RMSE; diagnostics: twin internals (names of the scalar Stabilizer's
     attributes, harness.batch.twin.DIAGNOSTICS) recorded after RECORD_COLUMNS; trace: every lane's samples
     of harness.batch.metrics.TRACE_COLUMNS in metrics["trace"] (what a sweep row needs, without record's
-    per-sample rows)."""
+    per-sample rows); progress: called as progress(done_ms, total_ms) every PROGRESS_TICKS ticks and at the
+    end, with the lane-milliseconds flown so far (a lane that stops counts its whole duration) and their
+    total, sum(duration_ms)."""
     if not configs:
         return []
     for i, c in enumerate(configs):
@@ -287,6 +298,7 @@ def run_batch(
         params.append(p)
         groups.setdefault((c.release, PlantKind.of(p), c.pwm_source), []).append(i)
     out: list[LaneResult | None] = [None] * len(configs)
+    total_ms, before_ms = sum(c.duration_ms for c in configs), 0
     for ids in groups.values():
         group = _Group(
             [configs[i] for i in ids],
@@ -297,7 +309,12 @@ def run_batch(
             trace,
         )
         wall0 = time.perf_counter()
-        group.run()
+        if progress is None:
+            group.run()
+        else:
+            group.run(lambda done_ms, before_ms=before_ms: progress(before_ms + done_ms, total_ms))
+            before_ms += group.stopped_ms
+            progress(before_ms, total_ms)
         wall = time.perf_counter() - wall0
         for pos, res in group.results.items():
             res.metrics["group_wall_s"] = wall

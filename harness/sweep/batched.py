@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -24,9 +25,10 @@ from harness.sweep.flight import STATUS, FlightContext, _k_q, failed_row
 from harness.validation.flightmetrics import flight_metrics, rmse_metrics
 
 RECORD_INTERVAL_MS = 10  # the sweep's sample interval: run_flight's default, which the FMI engine uses
-DEFAULT_BATCH_SIZE = 1024  # lanes per batch: from about a thousand lanes on, the per-tick dispatch is paid off
-# per batch, so per worker process: 686 lanes of the 230 s flight (3.1 MB of samples each); a longer flight gets
-# fewer lanes per batch. The rows need the samples (step metrics are defined on the trajectory).
+# lanes per batch: from about a thousand lanes on, the per-tick dispatch is paid off
+DEFAULT_BATCH_SIZE = 1024
+# per batch, so per worker process: 686 lanes of the 230 s flight (3.1 MB of samples each); a longer flight
+# gets fewer lanes per batch. The rows need the samples (step metrics are defined on the trajectory).
 TRACE_BUDGET_BYTES = 2 * 2**30
 LANE_STATUS = {"ok": STATUS["ok"], "diverged": STATUS["diverged"], "model-error": STATUS["fmu-error"]}
 
@@ -159,15 +161,21 @@ def lane_row(
     return {"row": row, "trajectory": trajectory}
 
 
-def fly_batch(ctx: FlightContext, tasks: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def fly_batch(
+    ctx: FlightContext, tasks: list[dict[str, Any]], progress: Callable[[float], None] | None = None
+) -> list[dict[str, Any]]:
     """Fly the tasks as lanes of one run_batch call; one result ({row, trajectory}) per task, in order. A
-    batch that cannot fly at all gives an error row per flight, as a flight that cannot start does."""
+    batch that cannot fly at all gives an error row per flight, as a flight that cannot start does.
+    progress(fraction): the share of the batch's lane-time flown, as it flies."""
     from harness.batch import run_batch
 
     wall0 = time.perf_counter()
     try:
         configs = [lane_config(ctx, t) for t in tasks]
-        lanes = run_batch(configs, log=None, record_interval_ms=RECORD_INTERVAL_MS, trace=True)
+        report = None if progress is None else (lambda done, total: progress(done / total if total else 1.0))
+        lanes = run_batch(
+            configs, log=None, record_interval_ms=RECORD_INTERVAL_MS, trace=True, progress=report
+        )
     except Exception as exc:
         message = f"{type(exc).__name__}: {exc}"
         return [{"row": failed_row(ctx, t["flight_id"], message), "trajectory": None} for t in tasks]

@@ -23,8 +23,11 @@ from harness.sweep.flight import FlightContext, failed_row, fly
 
 ENGINES = ("fmi", "batched")
 OnResult = Callable[[dict[str, Any]], None]
+OnProgress = Callable[[float], None]
+POLL_S = 0.5  # how often the parent reads the batches' progress
 
 _CONTEXT: FlightContext | None = None
+_PROGRESS = None  # in a local worker: the pool's shared array, one fraction flown per task slot
 
 
 def cpu_count() -> int:
@@ -36,12 +39,15 @@ def check_engine(engine: str) -> None:
         raise ValueError(f"unknown engine '{engine}'; choose one of {', '.join(ENGINES)}")
 
 
-def fly_task(ctx: FlightContext, task: dict[str, Any]) -> list[dict[str, Any]]:
-    """The results of one task: a flight through the FMUs, or a batch of flights as lanes."""
+def fly_task(
+    ctx: FlightContext, task: dict[str, Any], progress: Callable[[float], None] | None = None
+) -> list[dict[str, Any]]:
+    """The results of one task: a flight through the FMUs, or a batch of flights as lanes (progress: called
+    with the fraction of the batch flown, as it flies)."""
     if "batch" in task:
         from harness.sweep.batched import fly_batch
 
-        return fly_batch(ctx, task["batch"])
+        return fly_batch(ctx, task["batch"], progress)
     return [fly(ctx, task)]
 
 
@@ -56,15 +62,20 @@ def task_key(task: dict[str, Any]) -> str:
     return f"cfsim-{'batch' if 'batch' in task else 'flight'}-{first['flight_id']}"
 
 
-def _init_local(ctx: FlightContext) -> None:
-    global _CONTEXT
-    _CONTEXT = ctx
+def _init_local(ctx: FlightContext, progress=None) -> None:  # noqa: ANN001 - a multiprocessing Array
+    global _CONTEXT, _PROGRESS
+    _CONTEXT, _PROGRESS = ctx, progress
     # Ctrl-C reaches the whole process group; only the parent acts on it, and it stops the workers itself.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _fly_local(task: dict[str, Any]) -> list[dict[str, Any]]:
-    return fly_task(_CONTEXT, task)
+def _fly_local(task: dict[str, Any], slot: int) -> list[dict[str, Any]]:
+    shared = _PROGRESS
+
+    def report(fraction: float) -> None:
+        shared[slot] = fraction
+
+    return fly_task(_CONTEXT, task, report if shared is not None else None)
 
 
 def _stop(pool) -> None:
@@ -76,26 +87,36 @@ def _stop(pool) -> None:
         proc.terminate()
 
 
-def _fly_on_pool(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResult, jobs: int):
+def _fly_on_pool(
+    ctx: FlightContext,
+    tasks: list[dict[str, Any]],
+    on_result: OnResult,
+    jobs: int,
+    on_progress: OnProgress | None = None,
+):
     """Fly tasks with at most `jobs` in flight, so that when a worker dies the flights it may have been flying
-    are known: return (those flights, the ones not started) then, or ([], []) when all are done."""
+    are known: return (those flights, the ones not started) then, or ([], []) when all are done.
+    on_progress(flights): how many flights the batches in flight have flown, every POLL_S."""
     from collections import deque
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    pool = ProcessPoolExecutor(
-        jobs, mp_context=mp.get_context("spawn"), initializer=_init_local, initargs=(ctx,)
-    )
-    queue, running = deque(tasks), {}
+    spawn = mp.get_context("spawn")
+    batched = on_progress is not None and any("batch" in t for t in tasks)
+    shared = spawn.Array("d", len(tasks), lock=False) if batched else None
+    pool = ProcessPoolExecutor(jobs, mp_context=spawn, initializer=_init_local, initargs=(ctx, shared))
+    queue, running = deque(enumerate(tasks)), {}
     try:
         while queue or running:
             while queue and len(running) < jobs:
-                task = queue.popleft()
-                running[pool.submit(_fly_local, task)] = task
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
+                slot, task = queue.popleft()
+                running[pool.submit(_fly_local, task, slot)] = (slot, task)
+            done, _ = wait(running, timeout=POLL_S if batched else None, return_when=FIRST_COMPLETED)
+            finished = [(fut, running.pop(fut)[1]) for fut in done]
+            if batched:  # before the finished flights are counted, so that none is counted twice
+                on_progress(sum(shared[slot] * len(t["batch"]) for slot, t in running.values()))
             broken = []
-            for fut in done:
-                task = running.pop(fut)
+            for fut, task in finished:
                 try:
                     results = fut.result()
                 except BrokenProcessPool:
@@ -105,7 +126,7 @@ def _fly_on_pool(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnR
                     on_result(result)
             if broken:
                 _stop(pool)
-                return [*broken, *running.values()], list(queue)
+                return [*broken, *(t for _, t in running.values())], [t for _, t in queue]
     except BaseException:
         _stop(pool)
         raise
@@ -113,8 +134,15 @@ def _fly_on_pool(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnR
     return [], []
 
 
-def run_local(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResult, jobs: int | None) -> None:
+def run_local(
+    ctx: FlightContext,
+    tasks: list[dict[str, Any]],
+    on_result: OnResult,
+    jobs: int | None,
+    on_progress: OnProgress | None = None,
+) -> None:
     """One process per core (or `jobs`), each a fresh interpreter (spawn: no FMU state through fork).
+    on_progress(flights): the flights the running batches have flown so far (batched engine), every POLL_S.
 
     A worker that dies (a crash inside an FMU, the OOM killer) breaks the pool and every task in flight with
     it: those are flown again one at a time, so the one that kills its worker alone becomes error rows (one
@@ -123,7 +151,7 @@ def run_local(ctx: FlightContext, tasks: list[dict[str, Any]], on_result: OnResu
     jobs = max(1, min(jobs or cpu_count(), len(tasks)))
     todo = list(tasks)
     while todo:
-        suspects, todo = _fly_on_pool(ctx, todo, on_result, jobs)
+        suspects, todo = _fly_on_pool(ctx, todo, on_result, jobs, on_progress)
         for task in suspects:
             if _fly_on_pool(ctx, [task], on_result, 1)[0]:
                 message = "the worker process died while flying this flight (also when flown alone)"

@@ -23,25 +23,38 @@ class SweepProgress:
         self.enabled = self.stream.isatty() if enabled is None else enabled
         self.total, self.skipped = total, skipped
         self.done = self.failed = 0
+        self.flying = 0.0  # flights' worth flown by the batches still in flight (batched engine)
         self.start = time.perf_counter()
 
     def line(self) -> str:
         elapsed = time.perf_counter() - self.start
         finished = self.skipped + self.done
         text = f"sweep: {finished}/{self.total} flights"
+        if self.flying:
+            text += f" (+{self.flying:.1f} flown in running batches)"
         if self.skipped:
             text += f" ({self.skipped} from before)"
         if self.failed:
             text += f", {self.failed} not completed"
         text += f", {_clock(elapsed)} elapsed"
-        if self.done:
-            rate = self.done / elapsed
-            text += f", {60.0 * rate:.1f} flights/min, ETA {_clock((self.total - finished) / rate)}"
+        flown = self.done + self.flying
+        if flown:
+            rate = flown / elapsed
+            left = self.total - finished - self.flying
+            text += f", {60.0 * rate:.1f} flights/min, ETA {_clock(left / rate)}"
         return text
 
     def update(self, completed: bool) -> None:
         self.done += 1
         self.failed += 0 if completed else 1
+        self._draw()
+
+    def in_flight(self, flights: float) -> None:
+        """How many flights' worth the running batches have flown (their flights are not stored yet)."""
+        self.flying = flights
+        self._draw()
+
+    def _draw(self) -> None:
         if self.enabled:
             self.stream.write(f"\r{self.line()} ")
             self.stream.flush()

@@ -153,3 +153,28 @@ def test_rmse_wraps_the_yaw_error() -> None:
     metrics = Metrics(1, LogTarget(log))
     metrics.sample(0, plant, np.zeros((1, 4), dtype=np.int64))
     assert metrics.lane(0)["rmse"]["yaw_deg"] == pytest.approx(2.0, abs=1e-9)
+
+
+def test_progress_counts_lane_milliseconds_flown() -> None:
+    # group 1: three 1.5 s lanes of 2026.08, the middle one flips; group 2: one 0.3 s lane of 2023.11
+    hover = schedule_of(([0], [True], [0.0], [0.0], [0.5], [0.0]))
+    pose = {**INITIAL_POSE, "p0": 0.3}
+    lanes = [
+        LaneConfig(hover, 1500, "paper-lag", "2026.08", pose, {"pid_rate.roll_kp": kp})
+        for kp in (250.0, -2500.0, 200.0)
+    ]
+    lanes.append(LaneConfig(hover, 300, "paper-lag", "2023.11", pose))
+    calls: list[tuple[int, int]] = []
+    results = run_batch(lanes, progress=lambda done, total: calls.append((done, total)))
+    t_flip_ms = round(results[1].t_stop_s * 1000)
+    assert {total for _, total in calls} == {3 * 1500 + 300}
+    assert calls[-1] == (4800, 4800)
+    done = [d for d, _ in calls]
+    assert done == sorted(done)
+    # group 1 reports at t = 0, 100, ..., 1500 ms: three lanes flying, then the flipped one counted whole
+    group1 = done[:16]
+    for k, got in enumerate(group1):
+        t = 100 * k
+        assert got == (3 * t if t <= t_flip_ms else 1500 + 2 * t), (t, got)
+    # then group 1's end (4500), and group 2 on top of it: t = 0, 100, 200, 300 ms, one lane
+    assert done[16:] == [4500, 4500, 4600, 4700, 4800, 4800]

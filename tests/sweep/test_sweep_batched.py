@@ -111,7 +111,7 @@ def test_a_batched_sweep_resumes_an_fmi_sweep_with_the_same_table(grid_runs, tmp
 
 
 def test_the_default_plant_with_its_effects_gives_the_fmi_rows(local_run, small_spec, tmp_path):
-    # preset best: rotor drag, the cubic thrust map, the fitted lag and rotor inertia (harness/batch/effects.py)
+    # preset best: rotor drag, the cubic thrust map, the fitted lag, rotor inertia (harness/batch/effects.py)
     _, fmi = local_run
     table = run_sweep(small_spec, out=tmp_path / "out", engine="batched", jobs=1, progress=False)
     assert set(table["status"]) == set(fmi["status"])
@@ -128,7 +128,42 @@ def test_batches_hold_one_release_and_preset_and_feed_every_worker():
     out = batches(tasks, 1024, 2)
     assert [[t["flight_id"] for t in b["batch"]] for b in out] == [["0", "1", "2"], ["3", "4"], ["5"], ["6"]]
     assert [len(b["batch"]) for b in batches(tasks[:5], 2, 1)] == [2, 2, 1]
-    # 230 s at 10 ms: 23 001 samples of 17 float64 columns, 3.1 MB per lane; 686 lanes fit in 2 GiB, 687 do not
+    # 230 s at 10 ms: 23 001 samples of 17 float64 columns, 3.1 MB a lane; 686 lanes fit in 2 GiB, 687 do not
     assert lanes_per_batch(230.0, 1024) == 686
     assert 686 * 23001 * 17 * 8 <= 2 * 2**30 < 687 * 23001 * 17 * 8
     assert lanes_per_batch(2.0, 1024) == 1024
+
+
+def test_a_batch_reports_the_share_flown_into_its_workers_slot(built_fmus, tmp_path, monkeypatch):
+    from harness.sweep import engines, prepare
+
+    spec, flights, catalog, ctx = prepare(write_spec(tmp_path, GRID))
+    tasks = []
+    for f in flights[:3]:
+        plant, ctrl = catalog.split(f.params)
+        tasks.append({"flight_id": f.flight_id, "plant_params": plant, "controller_params": ctrl})
+    shares: list[float] = []
+    results = engines.fly_task(ctx, {"batch": tasks}, shares.append)
+    assert len(results) == 3
+    # every 100 ms of the 2 s flights and at the end; one lane flips early and counts whole from then on
+    assert len(shares) >= 21 and shares == sorted(shares) and shares[0] == 0.0 and shares[-1] == 1.0
+    slots = [0.0, 0.0, 0.0]
+    monkeypatch.setattr(engines, "_CONTEXT", ctx)
+    monkeypatch.setattr(engines, "_PROGRESS", slots)
+    engines._fly_local({"batch": tasks}, 1)
+    assert slots == [0.0, 1.0, 0.0]
+
+
+def test_the_progress_line_counts_flights_flown_in_running_batches():
+    import io
+
+    from harness.sweep.progress import SweepProgress
+
+    out = io.StringIO()
+    meter = SweepProgress(10, 0, enabled=True, stream=out)
+    meter.in_flight(2.5)
+    assert "sweep: 0/10 flights (+2.5 flown in running batches)" in out.getvalue()
+    assert "ETA" in out.getvalue()  # a rate from the running batches before any flight is stored
+    meter.in_flight(0.0)
+    meter.update(True)
+    assert out.getvalue().rsplit("\r", 1)[-1].startswith("sweep: 1/10 flights, ")
