@@ -128,12 +128,17 @@ class Slave(Fmi2Slave):
     # same type checks and conversions, and then move all its values with one C-level call when they are
     # signals of one object: attrgetter to read, the object's __dict__.update to write.
 
-    def _get_plan(self, key: tuple) -> Callable[[Any], tuple]:
+    def _typed_variables(self, key: tuple) -> list:
+        """The variables of (type, value references), each checked to be of that type (pythonfmu's error)."""
         kind, vrs = key
         variables = [self.vars[vr] for vr in vrs]
         for vr, var in zip(vrs, variables, strict=True):
             if not isinstance(var, kind):
                 raise TypeError(f"Variable with valueReference={vr} is not of type {kind.__name__}!")
+        return variables
+
+    def _get_plan(self, key: tuple) -> Callable[[Any], tuple]:
+        variables = self._typed_variables(key)
         holders = {self._read_from.get(var.name) for var in variables}
         if len(variables) > 1 and len(holders) == 1 and None not in holders:
             # (one name would make attrgetter return the value, not a tuple: single reads take the else)
@@ -146,11 +151,7 @@ class Slave(Fmi2Slave):
         return plan
 
     def _set_plan(self, key: tuple) -> tuple[Any, Any]:
-        kind, vrs = key
-        variables = [self.vars[vr] for vr in vrs]
-        for vr, var in zip(vrs, variables, strict=True):
-            if not isinstance(var, kind):
-                raise TypeError(f"Variable with valueReference={vr} is not of type {kind.__name__}!")
+        variables = self._typed_variables(key)
         holders = {self._write_to.get(var.name) for var in variables}
         plan: tuple[Any, Any] = (_ALL, tuple(var.setter for var in variables))
         if len(holders) == 1 and None not in holders:
