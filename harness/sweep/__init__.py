@@ -41,8 +41,9 @@ def prepare(
         spec = load_spec(spec)
     if plant is None or controller is None:
         from harness.build import ensure_built
+        from harness.resources import fmu_cache_dir
 
-        built = ensure_built()
+        built = ensure_built(fmu_cache_dir())  # as run and validate: never inside an installed package
         plant = plant or built["CrazyfliePlant"]
         controller = controller or built["CrazyflieController"]
     catalog = read_catalog(plant, controller)
