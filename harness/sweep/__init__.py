@@ -63,6 +63,12 @@ def prepare(
     return spec, flights, catalog, ctx
 
 
+# lanes per batch below which the batched engine is slower than the FMUs: its fixed ~0.4-0.5 ms per tick
+# against ~13 us per flight-tick through the FMUs on two workers (benchmarks/bench_sweep_engines.py at 8
+# flights: batched 2x slower; bench_batch.py: 7.1 us per lane-tick at 64 lanes)
+SMALL_BATCH = 40
+
+
 def run_sweep(
     spec: SweepSpec | dict | str | Path,
     *,
@@ -118,7 +124,15 @@ def run_sweep(
 
             check_batchable(ctx, tasks, catalog.models)
             workers = dask_local or (1 if scheduler else None) or jobs or cpu_count()
+            flown = len(tasks)
             tasks = batches(tasks, lanes_per_batch(ctx.duration_s, batch_size or DEFAULT_BATCH_SIZE), workers)
+            if flown / len(tasks) < SMALL_BATCH:
+                print(
+                    f"sweep: {flown} flights in {len(tasks)} batches: below about {SMALL_BATCH} lanes a "
+                    "batch pays more per tick than it saves, and --engine fmi is faster (README, 'Batched "
+                    "engine')",
+                    file=sys.stderr,
+                )
         meter = SweepProgress(len(flights), len(flights) - len(todo), progress)
 
         def on_result(result: dict[str, Any]) -> None:

@@ -167,3 +167,20 @@ def test_the_progress_line_counts_flights_flown_in_running_batches():
     meter.in_flight(0.0)
     meter.update(True)
     assert out.getvalue().rsplit("\r", 1)[-1].startswith("sweep: 1/10 flights, ")
+
+
+def test_a_sweep_too_small_to_pay_off_batched_says_so(grid_runs, tmp_path, capsys):
+    spec, fmi, _, _ = grid_runs  # 6 flights: 3 lanes a worker
+    table = run_sweep(spec, out=tmp_path / "out", engine="batched", jobs=2, progress=False)
+    err = capsys.readouterr().err
+    assert "sweep: 6 flights in 2 batches" in err and "--engine fmi is faster" in err
+    pd.testing.assert_frame_equal(comparable(table), comparable(fmi), check_exact=True)
+
+
+def test_a_sweep_of_large_batches_gives_no_such_hint(monkeypatch, grid_runs, tmp_path, capsys):
+    import harness.sweep
+
+    spec, _, _, _ = grid_runs
+    monkeypatch.setattr(harness.sweep, "SMALL_BATCH", 3)  # 3 lanes a worker is then large enough
+    run_sweep(spec, out=tmp_path / "out", engine="batched", jobs=2, progress=False)
+    assert "--engine fmi is faster" not in capsys.readouterr().err
