@@ -63,10 +63,12 @@ def prepare(
     return spec, flights, catalog, ctx
 
 
-# lanes per batch below which the batched engine is slower than the FMUs: its fixed ~0.4-0.5 ms per tick
-# against ~13 us per flight-tick through the FMUs on two workers (benchmarks/bench_sweep_engines.py at 8
-# flights: batched 2x slower; bench_batch.py: 7.1 us per lane-tick at 64 lanes)
-SMALL_BATCH = 40
+# lanes a batch below which the batched engine is slower than the FMUs. A batch costs a fixed ~0.43 ms a tick
+# plus ~0.5 us per lane (bench_batch.py: 426 us a tick for 1 lane, 456 us for 64); a worker flying the same
+# flights through the FMUs pays ~53 us per flight and tick (bench_cosim.py; 84 us for best). Break-even: about
+# 8 lanes (best: about 11). Measured: 4 lanes a batch were 2x slower (bench_sweep_engines.py, 8 flights of
+# 230 s), 21 lanes 2x faster (examples/stability_map.toml, 7.8 s against 15.5 s).
+SMALL_BATCH = 8
 
 
 def run_sweep(
