@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -120,25 +121,23 @@ def _flight_result(shared: np.ndarray, lane) -> Any:
     return FlightResult(columns, {}, data, lane.status)
 
 
-def _trajectory(lane, flight_id: str) -> tuple[str, str]:
-    """The recorded lane as the FMI engine's CSV and JSON sidecar (units from the FMUs' io tables)."""
-    import csv
-    import io
-    import json
+def _trajectory(lane, flight_id: str, wall_s: float) -> tuple[str, str]:
+    """The recorded lane as the FMI engine's CSV and JSON sidecar: written by the same Recorder, units from
+    the FMUs' io tables."""
+    import tempfile
 
     from harness.cosim.inprocess import _unit
+    from harness.cosim.recorder import Recorder, sidecar_path
 
-    buf = io.StringIO()
-    writer = csv.writer(buf)
-    writer.writerow(lane.columns)
-    writer.writerows(tuple(float(v) for v in row) for row in lane.data)
-    sidecar = {
-        "columns": {c: "s" if c == "t_s" else _unit(c) for c in lane.columns},
-        "status": lane.status,
-        "message": lane.cause,
-        "meta": {"path": "batched", "flight_id": flight_id, "record_interval_ms": RECORD_INTERVAL_MS},
-    }
-    return buf.getvalue(), json.dumps(sidecar, indent=1) + "\n"
+    units = {c: "s" if c == "t_s" else _unit(c) for c in lane.columns}
+    meta = {"path": "batched", "flight_id": flight_id, "record_interval_ms": RECORD_INTERVAL_MS}
+    with tempfile.TemporaryDirectory(prefix="cfsim-lane-") as tmp:
+        path = Path(tmp) / f"{flight_id}.csv"
+        recorder = Recorder(list(lane.columns), units, path)
+        for row in lane.data:
+            recorder.append(tuple(float(v) for v in row))
+        recorder.finish(lane.status, lane.cause, lane.t_stop_s, wall_s, meta)
+        return path.read_text(), sidecar_path(path).read_text()
 
 
 def lane_row(
@@ -157,7 +156,7 @@ def lane_row(
         row.update(flight_metrics(result, _k_q(task["plant_params"], ctx.plant_model)))
     if ctx.log is not None and row["status"] == "completed":
         row.update(rmse_metrics(result, ctx.log))
-    trajectory = _trajectory(lane, task["flight_id"]) if lane.data is not None else None
+    trajectory = _trajectory(lane, task["flight_id"], wall_s) if lane.data is not None else None
     return {"row": row, "trajectory": trajectory}
 
 
