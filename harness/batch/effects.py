@@ -9,8 +9,9 @@ EffectsPlant's branches become masks, term for term in its order:
 - steady speeds (thrust.steady_speed): eq. (13)'s motor stop at PWM 0, the cubic map's f > 0 clamp;
 - the ocv-ir battery (battery.OcvIrBattery): per-lane voltage from the lane's shaft power, disc > 0;
 - the motor transport delay: one FIFO of (time, PWM arrays) per batch (the delay is part of PlantKind).
-Constants that the scalar plant derives once (κ, the power gains, the battery's r, 1/η, hover drop) are
-computed per lane by the scalar code itself and stored as columns.
+Constants that the scalar plant derives once are columns too: κ and the battery's r, 1/η and hover drop from
+the scalar code itself, the power gains, 1/k_t and eq. (13)'s gain from the columns by the scalar's one
+operation each (_derive).
 """
 
 from __future__ import annotations
@@ -52,11 +53,6 @@ class BatchEffectsPlant(BatchPlant):
             name: column([float(getattr(p, name)) for p in params], np.float64) for name in _STAGE_FLOATS
         }
         self.kappa = column([torque_coefficient(p) for p in params], np.float64)
-        gains = [
-            tuple(torque_coefficient(p) * getattr(p, f"torque_scale_{i}") for i in range(1, 5))
-            for p in params
-        ]
-        self.power_gains = tuple(column([g[i] for g in gains], np.float64) for i in range(4))
         batteries = [
             OcvIrBattery(p.r_internal, p.p_elec_hover, p.v_nominal, hover_shaft_power(p) / p.p_elec_hover)
             for p in params
@@ -64,8 +60,6 @@ class BatchEffectsPlant(BatchPlant):
         self.ocv_r = column([b.r for b in batteries], np.float64)
         self.ocv_inv_eta = column([b.inv_eta for b in batteries], np.float64)
         self.ocv_drop = column([b.hover_drop for b in batteries], np.float64)
-        self.inv_kt = column([1.0 / p.k_t for p in params], np.float64)
-        self.gain = column([RPM_TO_RAD_S / p.v_nominal for p in params], np.float64)
         kind = PlantKind.of(params[0])
         self._delay = kind.delay_ms / 1000.0  # EffectsPlant: round(motor_delay * 1000) / 1000
         self._cubic = None if kind.thrust_map == "eq13" else CUBIC_THRUST[kind.thrust_map]
@@ -73,6 +67,10 @@ class BatchEffectsPlant(BatchPlant):
 
     def _derive(self) -> None:
         super()._derive()
+        # EffectsPlant's per-plant constants, each the scalar code's one operation, per lane
+        self.power_gains = tuple(self.kappa * self.stage[f"torque_scale_{i}"] for i in range(1, 5))
+        self.inv_kt = 1.0 / self.k_t
+        self.gain = RPM_TO_RAD_S / self.v_nominal
         self._deriv = self._make_deriv()
 
     def _make_deriv(self):  # noqa: ANN202 - the scalar model's closure
