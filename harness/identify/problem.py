@@ -37,6 +37,7 @@ CHANNELS: tuple[tuple[str, str, float], ...] = (
     ("m4_pwm", "m4", 1.0),
     ("vbat_v", "vbat", 1.0),
 )
+_SIMULATED = {c: (o, f) for c, o, f in CHANNELS}  # log column -> (simulated signal, factor to the log's unit)
 DIVERGED_RESIDUAL = 100.0
 SAMPLE_MS = 10
 START_PROTOCOLS = ("paper", "log", "trimmed")  # harness.validation.start, as cfsim validate flies them
@@ -131,7 +132,7 @@ class Problem:
         from harness.cosim.inprocess import make_models, run_direct
 
         flight = self.flights[k]
-        record = [dict((c, o) for c, o, _ in CHANNELS)[c] for c in flight.columns]
+        record = [_SIMULATED[c][0] for c in flight.columns]
         start = self._start(k)
         plant, ctrl = make_models(self.preset, self.release, {**start.plant, **self.values(theta)})
         result = run_direct(
@@ -153,18 +154,18 @@ class Problem:
             )
         plant = {**start.plant, **self.values(theta)}
         flight = self.flights[k]
-        return LaneConfig(flight.schedule, flight.duration_ms, self.preset, self.release, plant, record=True)
+        schedule = start.schedule(flight.schedule)
+        return LaneConfig(schedule, flight.duration_ms, self.preset, self.release, plant, record=True)
 
     def score(self, k: int, result: Any, ok: bool) -> np.ndarray:
         """Flight k's residual matrix from its recorded samples (result[column]: a FlightResult or a recorded
         LaneResult); ok: the flight reached its end."""
         flight = self.flights[k]
-        sim_names = {c: (o, f) for c, o, f in CHANNELS}
         out = np.full(flight.target.shape, DIVERGED_RESIDUAL)
         sim_ms = np.rint(result["t_s"] * 1000.0).astype(np.int64)
         _, i_sim, i_log = np.intersect1d(sim_ms, flight.t_ms, assume_unique=True, return_indices=True)
         for j, col in enumerate(flight.columns):
-            name, factor = sim_names[col]
+            name, factor = _SIMULATED[col]
             err = result[name][i_sim] * factor - flight.target[i_log, j]
             if col == "yaw_deg":
                 err = (err + 180.0) % 360.0 - 180.0
