@@ -7,10 +7,9 @@ applied, the controller reads the plant's outputs at t, a lane whose state is be
 sample is taken every record interval, a lane whose duration is reached stops as "ok", and the PWM drives the
 plant over [t, t + 1 ms). Stopped lanes leave the arrays; the batch goes on with the rest.
 
-Lanes are grouped by what must be shared: the controller release, the plant's structural settings
-(harness.batch.plant.PlantKind: with the issue-11 effects of the literature and best presets, their
-structure too) and the PWM source. Each group is one engine; results come back in the order
-of the configs.
+Lanes are grouped by what must be shared: the controller release and propellers, the plant's structural
+settings (harness.batch.plant.PlantKind: with the issue-11 effects of the literature and best presets, their
+structure too) and the PWM source. Each group is one engine; results come back in the order of the configs.
 """
 
 from __future__ import annotations
@@ -23,6 +22,7 @@ from typing import Any
 
 import numpy as np
 from crazyflie_plant.params import params_for_preset
+from crazyflie_twin.profiles import DEFAULT_PROPELLERS
 
 from harness.batch.effects import make_batch_plant
 from harness.batch.metrics import LogTarget, Metrics, Trace
@@ -51,6 +51,7 @@ class LaneConfig:
     record: bool = False
     pwm_source: str = "m"
     label: str = ""
+    propellers: str = DEFAULT_PROPELLERS  # the 2026.08 battery compensation's coefficients (crazyflie_twin)
 
 
 @dataclass
@@ -99,7 +100,7 @@ def _divergence_cause(roll: float, pitch: float, speed2: float) -> str:
 
 
 class _Group:
-    """One engine: lanes of one release, plant kind and PWM source."""
+    """One engine: lanes of one release and propeller set, plant kind and PWM source."""
 
     def __init__(
         self,
@@ -116,7 +117,7 @@ class _Group:
         first = configs[0]
         self.pwm_source = first.pwm_source
         self.plant = make_batch_plant(params)
-        self.twin = BatchStabilizer(first.release, [c.controller for c in configs])
+        self.twin = BatchStabilizer(first.release, [c.controller for c in configs], first.propellers)
         self.duration = np.array([c.duration_ms for c in configs], dtype=np.int64)
         samples = int(self.duration.max()) // interval + 1
         self.metrics = Metrics(
@@ -296,7 +297,7 @@ def run_batch(
         except TypeError:  # an unhashable override value: validated (and rejected) below
             p = params_for_preset(c.preset, **c.plant)
         params.append(p)
-        groups.setdefault((c.release, PlantKind.of(p), c.pwm_source), []).append(i)
+        groups.setdefault((c.release, c.propellers, PlantKind.of(p), c.pwm_source), []).append(i)
     out: list[LaneResult | None] = [None] * len(configs)
     total_ms, before_ms = sum(c.duration_ms for c in configs), 0
     for ids in groups.values():

@@ -124,7 +124,7 @@ def run_sweep(
         if engine == "batched" and tasks:
             from harness.sweep.batched import DEFAULT_BATCH_SIZE, batches, check_batchable, lanes_per_batch
 
-            check_batchable(ctx, tasks, catalog.models)
+            check_batchable(catalog.models)
             workers = dask_local or (1 if scheduler else None) or jobs or cpu_count()
             flown = len(tasks)
             tasks = batches(tasks, lanes_per_batch(ctx.duration_s, batch_size or DEFAULT_BATCH_SIZE), workers)

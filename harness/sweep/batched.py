@@ -38,23 +38,23 @@ def lane_config(ctx: FlightContext, task: dict[str, Any]):
     """The LaneConfig of one sweep task: FMU parameter names are the models' own names (preset and
     release are the LaneConfig's fields; a preset not named is the plant FMU's default, as the FMI engine
     flies it)."""
-    from crazyflie_twin.profiles import DEFAULT_RELEASE
+    from crazyflie_twin.profiles import DEFAULT_PROPELLERS, DEFAULT_RELEASE
 
     from harness.batch import LaneConfig
 
     plant = {k: v for k, v in task["plant_params"].items() if k != "preset"}
-    ctrl = {k: v for k, v in task["controller_params"].items() if k != "release"}
+    given = task["controller_params"]
+    ctrl = {k: v for k, v in given.items() if k not in ("release", "propellers")}
     return LaneConfig(
         ctx.schedule, round(ctx.duration_s * 1000.0), task["plant_params"].get("preset", "best"),
-        task["controller_params"].get("release", DEFAULT_RELEASE), plant, ctrl,
-        record=ctx.keep_trajectories, label=task["flight_id"],
+        given.get("release", DEFAULT_RELEASE), plant, ctrl, record=ctx.keep_trajectories,
+        label=task["flight_id"], propellers=given.get("propellers", DEFAULT_PROPELLERS),
     )  # fmt: skip
 
 
-def check_batchable(ctx: FlightContext, tasks: list[dict[str, Any]], models: dict[str, str]) -> None:
-    """Refuse, before anything flies, a sweep the batched engine cannot fly exactly as the FMUs would."""
-    from crazyflie_twin.profiles import DEFAULT_PROPELLERS
-
+def check_batchable(models: dict[str, str]) -> None:
+    """Refuse, before anything flies, a sweep the batched engine cannot fly exactly as the FMUs would: FMUs
+    other than the project's own (the lanes are the project's models)."""
     from harness.sweep.fmu_params import PROJECT_CONTROLLER, PROJECT_PLANT
 
     if models != {"plant": PROJECT_PLANT, "controller": PROJECT_CONTROLLER}:
@@ -62,10 +62,6 @@ def check_batchable(ctx: FlightContext, tasks: list[dict[str, Any]], models: dic
             f"engine 'batched' flies the project's own models; these FMUs are {models['plant']} and "
             f"{models['controller']}: use --engine fmi"
         )
-    for task in tasks:
-        lane = lane_config(ctx, task)
-        if lane.controller.pop("propellers", DEFAULT_PROPELLERS) != DEFAULT_PROPELLERS:
-            raise ValueError("engine 'batched' flies the default propellers only; use --engine fmi")
 
 
 def lanes_per_batch(duration_s: float, batch_size: int) -> int:
@@ -78,11 +74,12 @@ def lanes_per_batch(duration_s: float, batch_size: int) -> int:
 
 
 def batches(tasks: list[dict[str, Any]], size: int, workers: int) -> list[dict[str, Any]]:
-    """The tasks as batch tasks ({"batch": [task, ...]}) of one release and preset each (the lanes an
-    engine group shares), at most `size` lanes, and split so that every worker gets a batch."""
+    """The tasks as batch tasks ({"batch": [task, ...]}) of one release, propeller set and preset each (the
+    lanes an engine group shares), at most `size` lanes, and split so that every worker gets a batch."""
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for task in tasks:
-        key = (task["controller_params"].get("release"), task["plant_params"].get("preset"))
+        ctrl = task["controller_params"]
+        key = (ctrl.get("release"), ctrl.get("propellers"), task["plant_params"].get("preset"))
         groups.setdefault(key, []).append(task)
     out = []
     for group in groups.values():

@@ -107,7 +107,7 @@ def scalar_run(config: LaneConfig):
     from harness.cosim.inprocess import run_direct
 
     plant = Plant(params_for_preset(config.preset, **config.plant))
-    ctrl = Stabilizer(release=config.release, params=config.controller)
+    ctrl = Stabilizer(release=config.release, propellers=config.propellers, params=config.controller)
     record = [*RECORD_COLUMNS[1:], *DIAGNOSTICS]
     return run_direct(
         plant, ctrl, config.setpoints, config.duration_ms, record=record, progress=False,

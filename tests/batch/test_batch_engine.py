@@ -8,6 +8,7 @@ validation's definition, not from the batch code.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -178,3 +179,21 @@ def test_progress_counts_lane_milliseconds_flown() -> None:
         assert got == (3 * t if t <= t_flip_ms else 1500 + 2 * t), (t, got)
     # then group 1's end (4500), and group 2 on top of it: t = 0, 100, 200, 300 ms, one lane
     assert done[16:] == [4500, 4500, 4600, 4700, 4800, 4800]
+
+
+def test_lanes_of_each_propeller_set_equal_their_scalar_runs() -> None:
+    # 2026.08's battery compensation inverts the propellers' thrust curve (docs/FIRMWARE.md §9): each set
+    # gives other PWM for the same command, and the lanes of all three fly in one call
+    from crazyflie_twin.profiles import PROPELLERS
+    from lanes_support import DIAGNOSTICS, bit_differences, scalar_run, varied_lanes
+
+    lanes = [
+        replace(lane, propellers=name, label=f"{name}/{k}")
+        for name in PROPELLERS
+        for k, lane in enumerate(varied_lanes("2026.08", "best", 2, 600, 3))
+    ]
+    results = run_batch(lanes, diagnostics=DIAGNOSTICS)
+    problems = [p for c, r in zip(lanes, results, strict=True) for p in bit_differences(c, r, scalar_run(c))]
+    assert not problems, "\n".join(problems)
+    m1 = {c.propellers: r["m1"] for c, r in zip(lanes, results, strict=True) if c.label.endswith("/0")}
+    assert not np.array_equal(m1["2.1+"], m1["legacy"])  # the set reached the twin

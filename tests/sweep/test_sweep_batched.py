@@ -184,3 +184,35 @@ def test_a_sweep_of_large_batches_gives_no_such_hint(monkeypatch, grid_runs, tmp
     monkeypatch.setattr(harness.sweep, "SMALL_BATCH", 3)  # 3 lanes a worker is then large enough
     run_sweep(spec, out=tmp_path / "out", engine="batched", jobs=2, progress=False)
     assert "--engine fmi is faster" not in capsys.readouterr().err
+
+
+PROPELLER_SETS = """
+[flight]
+setpoints = "step_y.csv"
+duration_s = 2.0
+
+[config]
+release = "2026.08"
+preset = "paper-lag"
+
+[grid]
+mass = [0.030, 0.034]
+
+[[scenario]]
+name = "plus"
+params = { propellers = "2.1+" }
+
+[[scenario]]
+name = "legacy"
+params = { propellers = "legacy" }
+"""
+
+
+def test_each_propeller_set_gives_the_fmi_rows(built_fmus, tmp_path):
+    spec = write_spec(tmp_path, PROPELLER_SETS)
+    fmi = run_sweep(spec, out=tmp_path / "fmi", jobs=2, progress=False)
+    batched = run_sweep(spec, out=tmp_path / "batched", engine="batched", jobs=2, progress=False)
+    pd.testing.assert_frame_equal(comparable(batched), comparable(fmi), check_exact=True)
+    # the two sets fly differently (2026.08's compensation inverts their thrust curves)
+    energy = fmi.set_index(["propellers", "mass"])["energy_j"]
+    assert energy.loc["legacy"].tolist() != energy.loc["2.1+"].tolist()
