@@ -8,13 +8,13 @@ so a bad corner of a grid fails the spec, not the flight.
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from harness.cosim.fmi import OVERRIDES
+from harness.names import did_you_mean
 from harness.sweep.spec import Flight, SpecError, flight_id
 
 PROJECT_PLANT = "CrazyfliePlant"
@@ -67,8 +67,7 @@ def read_catalog(plant: str | Path, controller: str | Path) -> Catalog:
 def check_names(names: list[str], catalog: Catalog, source: str) -> None:
     for name in names:
         if name not in catalog.params:
-            close = difflib.get_close_matches(name, list(catalog.params), n=1, cutoff=0.6)
-            hint = f"; did you mean '{close[0]}'?" if close else ""
+            hint = did_you_mean(name, catalog.params)
             raise SpecError(f"sweep spec {source}: unknown parameter '{name}' (neither FMU has it){hint}")
 
 

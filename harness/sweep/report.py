@@ -19,6 +19,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from harness.names import did_you_mean
 from harness.sweep.store import SweepStore
 
 DEFAULT_METRICS = ("settling_s", "max_tilt_deg", "overshoot_pct", "energy_j")
@@ -30,10 +31,7 @@ def _metric_choice(table, metric: str | None, non_metrics: set[str]) -> str:
     numeric = [c for c in table.columns if c not in non_metrics and table[c].dtype.kind in "fi"]
     if metric is not None:
         if metric not in numeric:
-            import difflib
-
-            close = difflib.get_close_matches(metric, numeric, n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else f"; choose from {', '.join(numeric)}"
+            hint = did_you_mean(metric, numeric) or f"; choose from {', '.join(numeric)}"
             raise ValueError(f"no metric '{metric}' in the sweep's table{hint}")
         return metric
     for name in DEFAULT_METRICS:

@@ -37,7 +37,6 @@ parameter may be varied in one part only. Paths are relative to the spec file.
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import itertools
 import json
@@ -47,6 +46,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from harness.names import nearest
 from harness.validation.configurations import INITIAL_POSE
 
 if sys.version_info >= (3, 11):
@@ -424,5 +424,5 @@ def design_points(spec: SweepSpec) -> list[dict[str, Any]]:
 
 
 def _nearest(name: str, choices) -> str:
-    close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.5)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    close = nearest(name, choices, cutoff=0.5)
+    return f" (did you mean '{close}'?)" if close else ""
