@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -21,9 +20,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--release", default="2023.11", help="controller release (default 2023.11)")
     p.add_argument("--preset", default="literature", help="plant preset the fit starts from (literature)")
     p.add_argument(
-        "--start", default="paper", choices=START_PROTOCOLS,
-        help="start protocol, as in cfsim validate (paper: the paper's cold start at (0, 0, 0.5) m; "
-        "use log or trimmed for a flight of your own)",
+        "--start", choices=START_PROTOCOLS,
+        help="start protocol, as in cfsim validate: paper (the paper's cold start at (0, 0, 0.5) m), log "
+        "(the log's first pose), trimmed; default paper for the paper's flight, log for any other",
     )  # fmt: skip
     p.add_argument(
         "--cv", default="auto", choices=("auto", "time-split", "leave-one-out", "none"),
@@ -37,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "of one harness.batch run (same residuals bit for bit; paper or log start)",
     )  # fmt: skip
     p.add_argument("--strict", action="store_true", help="exit 3 on an unidentifiable parameter")
-    p.add_argument("--out", required=True, help="params.json to write")
+    p.add_argument("--out", required=True, help="params.json to write (checked before the fit starts)")
 
 
 def _bounds(items: list[str]) -> dict[str, tuple[float, float]]:
@@ -57,16 +56,22 @@ def _bounds(items: list[str]) -> dict[str, tuple[float, float]]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from harness.files import check_output_file
     from harness.validation.logformats import read_flight_log
+    from harness.validation.runs import default_start
 
     names = tuple(n.strip() for n in args.fit.split(",") if n.strip())
     if not names:
         raise ValueError("--fit names no parameter")
-    flights = [Flight.from_log(read_flight_log(path)) for path in args.logs]
-    problem = Problem(flights, names, args.preset, args.release, args.start, _bounds(args.bounds))
-    out = Path(args.out)
-    if not out.parent.exists():
-        raise ValueError(f"--out {out}: directory {out.parent} does not exist")
+    out = check_output_file(args.out, "--out")
+    start = args.start or default_start(args.logs)
+    logs = [read_flight_log(path) for path in args.logs]
+    for log in logs:
+        for note in log.notes:
+            print(f"{log.path.name}: note: {note}", file=sys.stderr)
+    flights = [Flight.from_log(log) for log in logs]
+    problem = Problem(flights, names, args.preset, args.release, start, _bounds(args.bounds))
+    print(f"start protocol: {start}", file=sys.stderr)
     ev = Evaluator(problem, jobs=args.jobs, engine=args.engine)
     try:
         everything = [np.ones(f.t_ms.size, dtype=bool) for f in flights]
@@ -85,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
         "logs": [str(p) for p in args.logs],
         "fit": list(names),
         "bounds": problem.bounds,
-        "start": args.start,
+        "start": start,
         "noise_floor": {f.name: dict(zip(f.columns, f.floors.tolist(), strict=True)) for f in flights},
         "standard_errors": result.se,
         "standard_errors_inflated": result.se_inflated,
@@ -114,7 +119,7 @@ def _report(result, in_sample: dict[str, float], cv: dict | None) -> None:  # no
         print("correlation:")
         for name, row in zip(result.names, result.corr, strict=True):
             print(f"  {name:18s} " + " ".join(f"{v:+.3f}" for v in row))
-    print("RMSE        " + " ".join(f"{c:>9s}" for c in in_sample))
+    print("RMSE        " + " ".join(f"{_heading(c):>9s}" for c in in_sample))
     print("in-sample   " + " ".join(f"{_show(c, v):>9s}" for c, v in in_sample.items()))
     if cv is not None:
         print(f"{cv['method'][:11]:11s} " + " ".join(f"{_show(c, v):>9s}" for c, v in cv["rmse_cv"].items()))
@@ -122,9 +127,18 @@ def _report(result, in_sample: dict[str, float], cv: dict | None) -> None:  # no
         print(f"warning: {w}")
 
 
+def _heading(column: str) -> str:
+    """A log column named for the unit _show prints it in: x_m -> x cm, roll_deg -> roll °."""
+    for suffix, unit in (("_m", "cm"), ("_deg", "°"), ("_pwm", "counts"), ("_v", "V")):
+        if column.endswith(suffix):
+            return f"{column[: -len(suffix)]} {unit}"
+    return column
+
+
 def _show(column: str, value: float) -> str:
+    """The value in the unit _heading names (positions in cm)."""
     if column.endswith("_m"):
-        return f"{100.0 * value:.3f}cm"
+        return f"{100.0 * value:.3f}"
     if column.endswith("_deg"):
-        return f"{value:.3f}°"
+        return f"{value:.3f}"
     return f"{value:.4g}"

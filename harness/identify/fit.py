@@ -46,6 +46,7 @@ def _simulate(theta: tuple[float, ...], k: int) -> np.ndarray:
 
 
 ENGINES = ("inprocess", "batched")
+PROGRESS_S = 10.0  # the longest silence of a long step (flights in worker processes)
 
 
 class Evaluator:
@@ -89,12 +90,27 @@ class Evaluator:
                 results = [self.problem.simulate(np.array(key), k) for key, k in todo]
             else:
                 futures = [self.pool.submit(_simulate, key, k) for key, k in todo]
+                self._wait(futures)
                 results = [f.result() for f in futures]
             for (key, k), res in zip(todo, results, strict=True):
                 self.cache.setdefault(key, [None] * len(self.problem.flights))[k] = res
             self.runs += len(todo)
             self.log(f"identify: {self.runs} flights, {time.perf_counter() - self.t0:.0f} s")
         return [self.cache[key] for key in keys]
+
+    def _wait(self, futures: list) -> None:
+        """Wait for the flights, saying every PROGRESS_S how many are done, so a long step is not silent."""
+        from concurrent.futures import wait
+
+        pending = set(futures)
+        while pending:
+            _, pending = wait(pending, timeout=PROGRESS_S)
+            if pending:
+                done = len(futures) - len(pending)
+                self.log(
+                    f"identify: {self.runs + done} flights ({done}/{len(futures)} of this step), "
+                    f"{time.perf_counter() - self.t0:.0f} s"
+                )
 
     def _batched(self, todo: list[tuple[tuple[float, ...], int]]) -> list[np.ndarray]:
         from harness.batch import run_batch

@@ -45,7 +45,8 @@ def _plain(value: Any) -> Any:
 
 
 def read_params(path: str | Path) -> dict[str, Any]:
-    """{"preset", "release", "values"} of a params.json, checked; ValueError naming the problem."""
+    """{"preset", "release", "values", "provenance"} of a params.json, checked; ValueError naming the
+    problem."""
     path = Path(path)
     try:
         doc = json.loads(path.read_text())
@@ -71,4 +72,5 @@ def read_params(path: str | Path) -> dict[str, Any]:
         params_for_preset(preset, **values)
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
-    return {"preset": preset, "release": doc.get("release"), "values": values}
+    provenance = doc.get("provenance") if isinstance(doc.get("provenance"), dict) else {}
+    return {"preset": preset, "release": doc.get("release"), "values": values, "provenance": provenance}

@@ -21,6 +21,7 @@ import numpy as np
 
 from harness.cosim.setpoints import schedule_from_table
 from harness.identify.noise import noise_floor
+from harness.names import did_you_mean
 from harness.validation.configurations import INITIAL_POSE
 
 # (log column, plant output, factor to the column's unit); yaw is wrapped to ±180°
@@ -88,7 +89,10 @@ class Problem:
             raise ValueError(f"start protocol {self.start!r} is not available; choose {choices}")
         for name in self.names:
             if name not in FIELD_NAMES or FIELD_TYPES[name] is not float:
-                raise ValueError(f"cannot fit {name!r}: not a numeric plant parameter")
+                numeric = [n for n in FIELD_NAMES if FIELD_TYPES[n] is float]
+                raise ValueError(
+                    f"cannot fit {name!r}: not a numeric plant parameter{did_you_mean(name, numeric)}"
+                )
         unknown = sorted(set(self.bounds) - set(self.names))
         if unknown:
             raise ValueError(f"--bounds for parameter(s) not fitted: {', '.join(unknown)}")

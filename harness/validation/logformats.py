@@ -661,7 +661,7 @@ def read_flight_log(
             raise FlightLogError(
                 f"{project[0].path}: a project-format log is one file per flight; got {len(tables)} files"
             )
-        return _read_project(project[0], require)
+        return _with_yaw_setpoint(_read_project(project[0], require))
     notes: list[str] = [n for t in tables for n in t.notes]
     warn: list[str] = []
     blocks: list[_Block] = []
@@ -675,7 +675,7 @@ def read_flight_log(
         warnings.warn(msg, LogAlignmentWarning, stacklevel=2)
     notes.extend(f"warning: {m}" for m in warn)
     fmt = "cfclient" if all(layouts) else "cflib"
-    return FlightLog(
+    log = FlightLog(
         files[0],
         columns,
         format=fmt,
@@ -686,6 +686,22 @@ def read_flight_log(
         notes=notes,
         timing=timing,
     )
+    return _with_yaw_setpoint(log)
+
+
+YAW_SETPOINT_ASSUMED = (
+    "no yaw setpoint logged (controller.yaw or yaw_sp_deg): the yaw setpoint is taken as 0 deg throughout"
+)
+
+
+def _with_yaw_setpoint(log: FlightLog) -> FlightLog:
+    """A log with position setpoints but no yaw setpoint gets yaw_sp_deg = 0, said in its notes, so that
+    every consumer (the replay, the scores, identify's noise floor) reads the same flight."""
+    if "x_sp_m" in log.columns and "yaw_sp_deg" not in log.columns:
+        log.columns["yaw_sp_deg"] = np.zeros_like(log.columns["x_sp_m"], dtype=float)
+        log.origin["yaw_sp_deg"] = "assumed 0 (not logged)"
+        log.notes.append(YAW_SETPOINT_ASSUMED)
+    return log
 
 
 # ----------------------------------------------------------------------------------------------- log config

@@ -12,7 +12,12 @@ from harness.identify.paramsfile import read_params, write_params
 def test_params_round_trip(tmp_path):
     path = tmp_path / "p.json"
     write_params(path, "literature", "2023.11", {"drag_scale": 2.5}, {"tool": "test"})
-    assert read_params(path) == {"preset": "literature", "release": "2023.11", "values": {"drag_scale": 2.5}}
+    assert read_params(path) == {
+        "preset": "literature",
+        "release": "2023.11",
+        "values": {"drag_scale": 2.5},
+        "provenance": {"tool": "test"},
+    }
 
 
 @pytest.mark.parametrize(

@@ -327,9 +327,11 @@ def test_ctrltarget_yaw_is_the_yaw_rate_setpoint_not_the_yaw_angle(tmp_path, ref
     text = setpoint.read_text().replace("controller.yaw", "ctrltarget.yaw")
     setpoint.write_text(text)
     log = read_flight_log(session)
-    assert "yaw_sp_deg" not in log
+    # the yaw-angle setpoint is not taken from the rate: it is the firmware's default yaw of 0, and said so
+    np.testing.assert_array_equal(log["yaw_sp_deg"], np.zeros(len(log)))
     np.testing.assert_array_equal(log["yaw_rate_sp_dps"], ref["yaw_sp_deg"][:200])
     assert any("yaw-rate setpoint" in n for n in log.notes)
+    assert any("yaw setpoint is taken as 0" in n for n in log.notes)
 
 
 def test_the_24_bit_tick_count_wrapping_keeps_time_running(tmp_path, ref):
