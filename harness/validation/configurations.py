@@ -5,7 +5,7 @@ presets").
 - firmware-2023.11: the release that most likely flew (harness/data/README.md) + paper-text (the paper's
   text);
 - firmware-2026.08: the current release + paper-text;
-- literature: 2023.11 + literature (issue 11: rotor and parasitic drag, Bitcraze's cubic thrust map and
+- literature: 2023.11 + literature (rotor and parasitic drag, Bitcraze's cubic thrust map and
   thrust-to-torque ratio, the identified motor lag with the rotor inertia it implies; nothing fitted to a
   flight);
 - best: 2023.11 + best (literature plus the drag scale and motor lag `cfsim identify` fitted on the first
@@ -20,6 +20,7 @@ protocol; the others are in harness.validation.start and replace it).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 INITIAL_POSE = {"x0": 0.0, "y0": 0.0, "z0": 0.5}
@@ -70,7 +71,7 @@ CONFIGURATIONS: dict[str, Configuration] = {
             "2023.11",
             "best",
             "2023.11 firmware, best plant: literature + rotor-drag scale (2.57) and rotor lag (71.2 ms) "
-            "fitted by cfsim identify on this flight (time-split cross-validated)",
+            "fitted by cfsim identify on the paper's 230 s flight (time-split cross-validated)",
         ),
         # paper-lag: the identified 51 ms rotor lag and the rotor inertia it implies on the paper's plant
         # (crazyflie_plant.params, rotor_inertia_from_lag). Without that inertia's reaction torque the
@@ -100,14 +101,26 @@ PARAMS_CONFIGURATION = "params"
 
 def add_params_configuration(path: str, fitted: dict[str, Any]) -> str:
     """Register the configuration of a params.json (`cfsim validate --params`) and return its name."""
+    values = dict(fitted["values"])
+    prov = fitted.get("provenance") or {}
+    shown = ", ".join(f"{k} = {_short(v)}" for k, v in values.items())
+    if prov.get("tool") == "cfsim identify" and prov.get("logs"):
+        logs = ", ".join(Path(str(p)).name for p in prov["logs"])
+        origin = f"fitted by cfsim identify on {logs}"
+    else:
+        origin = f"values from {Path(path).name}"
     CONFIGURATIONS[PARAMS_CONFIGURATION] = Configuration(
         PARAMS_CONFIGURATION,
         fitted.get("release") or "2023.11",
         fitted["preset"],
-        f"{fitted['preset']} plant with the values of {path}",
-        dict(fitted["values"]),
+        f"{fitted['preset']} plant with {shown} ({origin})",
+        values,
     )
     return PARAMS_CONFIGURATION
+
+
+def _short(value: Any) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
 def plant_differences(config: Configuration, start: dict[str, Any] | None = None) -> dict[str, Any]:

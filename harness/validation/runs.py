@@ -24,7 +24,7 @@ from pathlib import Path
 from harness.cosim.csvtable import Table
 from harness.cosim.recorder import FlightResult
 from harness.cosim.setpoints import schedule_from_table
-from harness.files import write_atomically
+from harness.files import Stage, staged_dir, write_atomically
 from harness.resources import data_file, fmu_cache_dir
 from harness.validation.configurations import (
     CONFIGURATIONS,
@@ -56,6 +56,12 @@ def is_paper_flight(path: Path | str) -> bool:
     if path.stat().st_size != DEFAULT_LOG.stat().st_size:
         return False
     return hashlib.sha256(path.read_bytes()).digest() == hashlib.sha256(DEFAULT_LOG.read_bytes()).digest()
+
+
+def default_start(log_paths: list[str] | list[Path]) -> str:
+    """The start protocol when none is given: `paper` for the paper's flight, `log` for any other (one rule
+    for cfsim validate and cfsim identify)."""
+    return "paper" if len(log_paths) == 1 and is_paper_flight(log_paths[0]) else "log"
 
 
 def log_duration_ms(log: Table, paper: bool) -> int:
@@ -124,7 +130,7 @@ def _summary(
         status=result.status,
         description=config.description,
         message="" if complete else (result.message or f"stopped at t = {result.t_end_s:.3f} s"),
-        trajectory=str(result.meta.get("output", "")),
+        trajectory=Path(result.meta["output"]).name if result.meta.get("output") else "",
     )
     if not complete:
         return entry
@@ -172,21 +178,21 @@ def _init_worker(shared) -> None:
 
 
 def _worker(
-    name: str, slot: int, log_paths: list[str], fmus, path: str, out_csv: str, duration_ms: int,
+    config: Configuration, slot: int, log_paths: list[str], fmus, path: str, out_csv: str, duration_ms: int,
     pwm_source: str, protocol: str,
 ):  # fmt: skip
+    # The Configuration itself travels, not its name: a worker process knows only the built-in ones.
     def report(t_ms: int) -> None:
         _SHARED[slot] = t_ms
 
     log = read_flight_log(log_paths)
     start = make_start(protocol, log)
-    config = CONFIGURATIONS[name]
     result = fly_configuration(
         config, log, fmus=fmus, path=path, out_csv=Path(out_csv), duration_ms=duration_ms, progress=False,
         pwm_source=pwm_source, on_progress=report, start=start,
     )  # fmt: skip
     _SHARED[slot] = duration_ms
-    return name, _summary(config, result, log, duration_ms, start)
+    return config.name, _summary(config, result, log, duration_ms, start)
 
 
 def _not_run(config: Configuration, start: Start, why: str) -> ConfigurationMetrics:
@@ -221,10 +227,34 @@ def _flight_info(log, duration_ms: int, paper: bool, protocol: str) -> dict:
 
 
 def run_validation(
+    names: list[str] | None = None, *, out_dir: Path | str = DEFAULT_OUT, **options
+) -> ValidationMetrics:
+    """Fly the configurations on one flight, write metrics.json, trajectories, figures, report.md and
+    report.html into out_dir; return the metrics. Options as _validate_into's. The output is written
+    beside out_dir and replaces it as a whole when the run ends (harness.files.staged_dir): a failed run
+    leaves the earlier output as it was, and an interrupted one goes to <out_dir>.interrupted when
+    out_dir holds an earlier run's output."""
+    with staged_dir(out_dir) as stage:
+        metrics = _validate_into(stage.path, names, **options)
+        _keep_earlier_if_interrupted(stage, [metrics])
+    return metrics
+
+
+def _keep_earlier_if_interrupted(stage: Stage, flights: list[ValidationMetrics]) -> None:
+    if any(m.interrupted for m in flights) and stage.had_output:
+        stage.final = stage.final.with_name(f"{stage.final.name}.interrupted")
+        print(
+            f"cfsim: interrupted; the earlier results in {stage.requested} "
+            f"are kept, this run's partial results go to {stage.final}",
+            file=sys.stderr,
+        )
+
+
+def _validate_into(
+    out_dir: Path,
     names: list[str] | None = None,
     *,
     log_path: Path | str | list = DEFAULT_LOG,
-    out_dir: Path | str = DEFAULT_OUT,
     path: str = "fmu",
     jobs: int | None = None,
     progress: bool | None = None,
@@ -234,10 +264,9 @@ def run_validation(
     fmu_dir: Path | str | None = None,
     start: str | None = None,
 ) -> ValidationMetrics:
-    """Fly the configurations on one flight, write metrics.json, trajectories, figures, report.md and
-    report.html; return the metrics. log_path is one flight: a file, or a cfclient session's files or
-    directory. duration_ms defaults to the log's own span; start to `paper` for the paper's flight and to
-    `log` for any other."""
+    """One flight's validation, written into out_dir (a new, empty directory). log_path is one flight: a
+    file, or a cfclient session's files or directory. duration_ms defaults to the log's own span; start to
+    `paper` for the paper's flight and to `log` for any other."""
     names = list(names or DEFAULT_CONFIGURATIONS)
     unknown = [n for n in names if n not in CONFIGURATIONS]
     if unknown:
@@ -249,13 +278,23 @@ def run_validation(
     log_paths = [str(p) for p in (log_path if isinstance(log_path, (list, tuple)) else [log_path])]
     log = read_flight_log(log_paths)
     paper = len(log_paths) == 1 and is_paper_flight(log_paths[0])
-    protocol = start or ("paper" if paper else "log")
+    protocol = start or default_start(log_paths)
     start_state = make_start(protocol, log)
+    if progress is not False:
+        for note in log.notes:
+            print(f"{log.path.name}: note: {note}", file=sys.stderr)
+    span_ms = log_duration_ms(log, paper)
     if duration_ms is None:
-        duration_ms = log_duration_ms(log, paper)
+        duration_ms = span_ms
     if duration_ms <= 0:
-        raise ValueError(f"{log.path}: the log spans {duration_ms} ms: nothing to simulate")
-    out_dir = Path(out_dir)
+        raise ValueError(f"duration {duration_ms / 1000:g} s: the simulated span must be positive")
+    if duration_ms > span_ms:
+        raise ValueError(
+            f"duration {duration_ms / 1000:g} s is longer than the log ({span_ms / 1000:g} s): the scores "
+            "compare the simulation with the log sample by sample; give at most the log's span"
+        )
+    if span_ms <= 0:
+        raise ValueError(f"{log.path}: the log spans {span_ms} ms: nothing to simulate")
     out_dir.mkdir(parents=True, exist_ok=True)
     fmus = None
     if path == "fmu":
@@ -316,7 +355,7 @@ def run_validation(
     if figures:
         from harness.validation.report import write_report
 
-        written = {n: Path(configs[n].trajectory) if configs[n].trajectory else csvs[n] for n in names}
+        written = {n: out_dir / configs[n].trajectory if configs[n].trajectory else csvs[n] for n in names}
         write_report(metrics, written, log, out_dir)
     return metrics
 
@@ -333,23 +372,24 @@ def run_validations(
     flights = split_flights(logs)
     if len(flights) == 1:
         return [run_validation(log_path=[str(p) for p in flights[0]], out_dir=out_dir, **options)]
-    out_dir = Path(out_dir)
     results = []
     used: set[str] = set()
-    for files in flights:
-        stem = (files[0].stem if len(files) == 1 and files[0].is_file() else files[0].name) or "flight"
-        name, k = stem, 2
-        while name in used:
-            name, k = f"{stem}-{k}", k + 1
-        used.add(name)
-        m = run_validation(log_path=[str(p) for p in files], out_dir=out_dir / name, **options)
-        m.subdir = name
-        results.append(m)
-        if m.interrupted:
-            break
-    from harness.validation.report import write_summary
+    with staged_dir(out_dir) as stage:
+        for files in flights:
+            stem = (files[0].stem if len(files) == 1 and files[0].is_file() else files[0].name) or "flight"
+            name, k = stem, 2
+            while name in used:
+                name, k = f"{stem}-{k}", k + 1
+            used.add(name)
+            m = _validate_into(stage.path / name, log_path=[str(p) for p in files], **options)
+            m.subdir = name
+            results.append(m)
+            if m.interrupted:
+                break
+        from harness.validation.report import write_summary
 
-    write_summary(results, out_dir)
+        write_summary(results, stage.path)
+        _keep_earlier_if_interrupted(stage, results)
     return results
 
 
@@ -369,13 +409,22 @@ def _run_parallel(
 
     ctx = mp.get_context("spawn")  # a fresh interpreter per worker: no FMU state inherited through fork
     shared = ctx.Array("d", len(names), lock=False)
-    meter = Progress(duration_ms * len(names), f"{len(names)} configurations on {jobs} processes", progress)
+    meter = Progress(duration_ms, f"validate on {jobs} processes", progress, flights=len(names))
     out: dict[str, ConfigurationMetrics] = {}
     interrupted = False
     pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker, initargs=(shared,))
     futures = {
         pool.submit(
-            _worker, n, i, log_paths, fmus, path, str(csvs[n]), duration_ms, pwm_source, start_state.protocol
+            _worker,
+            CONFIGURATIONS[n],
+            i,
+            log_paths,
+            fmus,
+            path,
+            str(csvs[n]),
+            duration_ms,
+            pwm_source,
+            start_state.protocol,
         ): n
         for i, n in enumerate(names)
     }
@@ -388,7 +437,7 @@ def _run_parallel(
                 out[name] = entry
                 if entry.message:
                     print(f"\n{name}: {entry.message}", file=sys.stderr)
-            meter.update(int(sum(shared)))
+            meter.update(int(sum(shared)), finished=len(out))
     except KeyboardInterrupt:
         interrupted = True
         for fut in pending:

@@ -235,9 +235,12 @@ def _interrupt_validate(tmp_path: Path, jobs: int, wait_for: str, duration: int)
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
 
-    # the recorder streams a flight to a hidden temporary name and renames it when the flight ends
+    # the run writes into a new directory beside `out` (renamed to `out` at the end), and the recorder
+    # streams a flight to a hidden temporary name in it, renamed when the flight ends
     def started() -> bool:
-        return (out / wait_for).exists() or any(out.glob(f".{wait_for}.*.tmp"))
+        return any(
+            (d / wait_for).exists() or any(d.glob(f".{wait_for}.*.tmp")) for d in tmp_path.glob(".out.*.new")
+        )
 
     while not started() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.1)
