@@ -1,47 +1,41 @@
 """The sweep's progress line on stderr: flights done of the total, failures, rate and ETA.
 
-Shown when stderr is a terminal (or when asked); the ETA uses this session's rate only, so a resumed sweep
-does not count the flights it skipped as instantaneous.
+Shown in a terminal and in logs alike (harness.cosim.progress.ProgressLine); the ETA uses this session's
+rate only, so a resumed sweep does not count the flights it skipped as instantaneous.
 """
 
 from __future__ import annotations
 
-import sys
 import time
 from typing import TextIO
 
-
-def _clock(seconds: float) -> str:
-    seconds = int(round(seconds))
-    h, rest = divmod(seconds, 3600)
-    return f"{h}:{rest // 60:02d}:{rest % 60:02d}" if h else f"{rest // 60}:{rest % 60:02d}"
+from harness.cosim.progress import ProgressLine, clock, eta
 
 
 class SweepProgress:
     def __init__(self, total: int, skipped: int, enabled: bool | None = None, stream: TextIO | None = None):
-        self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self.out = ProgressLine(enabled, stream)
         self.total, self.skipped = total, skipped
         self.done = self.failed = 0
         self.flying = 0.0  # flights' worth flown by the batches still in flight (batched engine)
-        self.start = time.perf_counter()
 
     def line(self) -> str:
         elapsed = time.perf_counter() - self.start
         finished = self.skipped + self.done
         text = f"sweep: {finished}/{self.total} flights"
         if self.flying:
-            text += f" (+{self.flying:.1f} flown in running batches)"
+            text += f" (+{int(self.flying)} flown in running batches)"
         if self.skipped:
             text += f" ({self.skipped} from before)"
         if self.failed:
             text += f", {self.failed} not completed"
-        text += f", {_clock(elapsed)} elapsed"
+        text += f", {clock(elapsed)} elapsed"
         flown = self.done + self.flying
-        if flown:
-            rate = flown / elapsed
-            left = self.total - finished - self.flying
-            text += f", {60.0 * rate:.1f} flights/min, ETA {_clock(left / rate)}"
+        if flown and elapsed > 0:
+            # the share of this session's work done, so the ETA neither counts resumed flights nor jumps
+            # when a batch's flown share turns into stored rows
+            todo = self.total - self.skipped
+            text += f", {60.0 * flown / elapsed:.1f} flights/min{eta(elapsed, flown / todo)}"
         return text
 
     def update(self, completed: bool) -> None:
@@ -54,12 +48,12 @@ class SweepProgress:
         self.flying = flights
         self._draw()
 
+    @property
+    def start(self) -> float:
+        return self.out.start
+
     def _draw(self) -> None:
-        if self.enabled:
-            self.stream.write(f"\r{self.line()} ")
-            self.stream.flush()
+        self.out.show(self.line())
 
     def close(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+        self.out.close()
