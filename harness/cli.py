@@ -29,6 +29,17 @@ def _key_values(items: list[str] | None, what: str) -> dict[str, str]:
     return out
 
 
+def _positive_seconds(text: str) -> float:
+    """An argparse type: a finite number of seconds above zero."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (value > 0.0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text} s: the duration must be a positive number of seconds")
+    return value
+
+
 def _params_file(path: str | None) -> dict[str, Any] | None:
     """A params.json's {"preset", "release", "values"} (harness.identify.paramsfile), or None."""
     if not path:
@@ -93,6 +104,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             from harness.cosim.recorder import read_result
 
             duration = float(read_result(args.setpoints)["t_s"][-1])
+    if not (args.plant or args.controller or args.mapping):
+        _check_model_choices(plant_params, ctrl_params)
     with interrupt.stop_requests():
         result = _fly(args, setpoints, duration, plant_params, ctrl_params)
     written = result.meta.get("output", args.out)
@@ -105,6 +118,28 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"cfsim: run stopped: {result.message}", file=sys.stderr)
         return 1
     return 0
+
+
+def _check_model_choices(plant_params: dict[str, Any], ctrl_params: dict[str, Any]) -> None:
+    """The project's own FMUs: a release or preset name they would refuse at their first step is refused
+    here, before anything is written."""
+    from crazyflie_plant.params import PRESETS
+    from crazyflie_twin.profiles import PROFILES
+
+    from harness.names import did_you_mean
+
+    release = ctrl_params.get("release")
+    if release is not None and release not in PROFILES:
+        raise ValueError(
+            f"--release {release}: unknown release{did_you_mean(str(release), PROFILES)}; "
+            f"known releases: {', '.join(PROFILES)}"
+        )
+    preset = plant_params.get("preset")
+    if preset is not None and preset not in PRESETS:
+        raise ValueError(
+            f"--preset {preset}: unknown plant preset{did_you_mean(str(preset), PRESETS)}; "
+            f"known presets: {', '.join(PRESETS)}"
+        )
 
 
 def _fly(
@@ -132,15 +167,18 @@ def _fly(
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from harness.files import check_output_dir
+    from harness.validation.configurations import DEFAULT_CONFIGURATIONS
     from harness.validation.runs import DEFAULT_LOG, run_validations
     from harness.validation.tables import render
 
     names = args.config
     fitted = _params_file(args.params)
-    if fitted:
+    if fitted:  # the fit beside the defaults (or beside the --config ones), so the two can be compared
         from harness.validation.configurations import add_params_configuration
 
-        names = [*(names or []), add_params_configuration(args.params, fitted)]
+        names = [*(names or DEFAULT_CONFIGURATIONS), add_params_configuration(args.params, fitted)]
+    check_output_dir(args.out, "--out")
     flights = run_validations(
         args.log or [str(DEFAULT_LOG)],
         out_dir=args.out,
@@ -210,7 +248,19 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     return run(args)
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("crazyflie-fmi-twin")
+    except PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from crazyflie_plant.params import PRESETS
+    from crazyflie_twin.profiles import DEFAULT_RELEASE, PROFILES
+
     from harness.validation.configurations import CONFIGURATIONS
     from harness.validation.runs import DEFAULT_OUT
     from harness.validation.start import PREROLL_MS, PROTOCOLS
@@ -218,6 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="cfsim", description="Crazyflie 2.1 FMI twin: build, fly, validate."
     )
+    parser.add_argument("--version", action="version", version=f"cfsim {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("build", help="build CrazyfliePlant.fmu, CrazyflieController.fmu and the SSP")
@@ -235,8 +286,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--plant", help="plant FMU (default: built into the cache if needed)")
     p.add_argument("--controller", help="controller FMU (default: built into the cache)")
-    p.add_argument("--release", help="controller release parameter (2023.11, 2026.08, seed-simulink)")
-    p.add_argument("--preset", help="plant preset parameter (paper-simulink, paper-text, best)")
+    p.add_argument("--release", help=f"controller release ({', '.join(PROFILES)}; default {DEFAULT_RELEASE})")
+    p.add_argument("--preset", help=f"plant preset ({', '.join(PRESETS)}; default best)")
     p.add_argument(
         "--param", action="append", metavar="NAME=VALUE", help="plant parameter override (repeatable)"
     )
@@ -283,7 +334,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--path", choices=("fmu", "direct"), default="fmu", help="through the FMUs or in-process")
     p.add_argument("--jobs", type=int, help="parallel processes (default: one per core)")
     p.add_argument(
-        "--duration", type=float, help="simulated seconds (default: the log's own; the paper's flight: 230)"
+        "--duration",
+        type=_positive_seconds,
+        help="simulated seconds, at most the log's span (default: the log's own; the paper's flight: 230)",
     )
     p.add_argument(
         "--pwm-source",
@@ -291,7 +344,11 @@ def build_parser() -> argparse.ArgumentParser:
         default="m",
         help="direct path only: plant fed integer m1..4 or pwm1..4",
     )
-    p.add_argument("--params", help="params.json (cfsim identify): one more configuration, 'params'")
+    p.add_argument(
+        "--params",
+        help="params.json (cfsim identify): adds a configuration 'params' beside the others (the five "
+        "defaults, or the --config ones), so the fit and the defaults share one report",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_validate)
 

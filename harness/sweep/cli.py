@@ -10,12 +10,17 @@ def add_sweep_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sweep",
         help="fly a sweep or Monte Carlo spec (TOML) on local cores or Dask; `cfsim sweep report DIR`",
+        usage="cfsim sweep SPEC.toml --out DIR [options]\n"
+        "       cfsim sweep report DIR [--metric M] [--top N]",
         description="Fly every flight of a sweep spec and store one metrics row per flight in DIR; re-run "
         "the same command to resume. `cfsim sweep report DIR` draws the results.",
     )
     p.add_argument("spec", metavar="SPEC.toml|report", help="the sweep spec, or `report` to draw DIR")
     p.add_argument("dir", nargs="?", metavar="DIR", help="with `report`: the sweep's output directory")
-    p.add_argument("--out", help="output directory (manifest, parts/, results.parquet)")
+    p.add_argument(
+        "--out", metavar="DIR",
+        help="output directory (manifest, parts/, results.parquet); required when flying a spec",
+    )  # fmt: skip
     p.add_argument("--jobs", type=int, help="local worker processes (default: one per core)")
     p.add_argument("--dask-local", type=int, metavar="N", help="run on a Dask LocalCluster of N workers")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on an existing Dask cluster")
@@ -50,7 +55,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ValueError(f"unexpected argument '{args.dir}' (the output directory is --out DIR)")
     if not args.out:
         raise ValueError("cfsim sweep needs --out DIR (where the rows go, and where a re-run resumes)")
+    from harness.files import check_output_dir
     from harness.sweep import run_sweep
+
+    check_output_dir(args.out, "--out")
 
     # the options keep run_sweep's names, so they pass straight through
     options = {
