@@ -1,4 +1,4 @@
-"""Speed measurements of the co-simulation (issue 3): benchmark, floor FMUs, per-tick profile, references.
+"""Speed measurements of the co-simulation: benchmark, floor FMUs, per-tick profile, references.
 
 In a plain checkout (no `pip install -e .`) the model packages live in fmu_src/; importing this package
 appends that folder to sys.path so the benchmark measures the same code either way.

@@ -1,9 +1,9 @@
-"""Speed of the batched engine (harness.batch) beside the scalar direct path, on one core (issue 14).
+"""Speed of the batched engine (harness.batch) beside the scalar direct path, on one core.
 
 The flight is the validation flight (data/flight230_validation.csv setpoints, 100 Hz, held; start at
 (0, 0, 0.5) m) in the validation configurations firmware-2023.11 (release 2023.11, the paper's plant
 paper-text), paper-lag (2023.11, paper-text with the 51 ms rotor lag) and best (2023.11, the project's
-default plant, with the issue-11 effects: harness/batch/effects.py). For each N (default 1, 64, 1024, 4096)
+default plant, with the plant effects: harness/batch/effects.py). For each N (default 1, 64, 1024, 4096)
 one child process flies N lanes whose rate-loop gains differ slightly (a sweep's shape: every lane does the
 full work), with the metrics on (RMSE against the log, max tilt and speed, saturation) and no trajectory
 recorded. Beside them, one child flies the same flight through harness.direct (the scalar models, one flight

@@ -1,4 +1,4 @@
-"""Speed of a validation flight: through the FMI master, through the FMI floor, and in-process (issue 3).
+"""Speed of a validation flight: through the FMI master, through the FMI floor, and in-process.
 
 Three cases, all flying the validation flight's logged setpoints (harness/data/flight230_validation.csv,
 100 Hz, held) at 1 ms communication steps in the `firmware-2023.11` configuration:

@@ -1,4 +1,4 @@
-"""Peak memory of `cfsim validate` (issue 3 target: at most 300 MB), measured from outside the process tree.
+"""Peak memory of `cfsim validate` (target: at most 300 MB), measured from outside the process tree.
 
 `cfsim validate` flies its configurations in worker processes, so one process's ru_maxrss does not tell the
 whole story. This runs it as a child (through harness.cli.main in a fresh interpreter), samples the resident

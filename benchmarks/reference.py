@@ -1,4 +1,4 @@
-"""Fingerprints of reference trajectories, to prove that an optimisation changed no result (issue 3).
+"""Fingerprints of reference trajectories, to prove that an optimisation changed no result.
 
 A fingerprint is the SHA-256 of each recorded column's float64 bytes (plus the shape), so two flights have the
 same fingerprint only if every sample of every channel is bit-identical; per column, so a mismatch names the

@@ -1,4 +1,4 @@
-"""The plant with the issue-11 effects: rotor drag, parasitic drag, cubic thrust map, thrust-to-torque yaw,
+"""The plant with the plant effects: rotor drag, parasitic drag, cubic thrust map, thrust-to-torque yaw,
 per-motor imbalance, transport delay and the ocv-ir battery (parameters and sources: params.py).
 
 Every effect acts inside each RK4 stage (it depends on that stage's v, q or ω), through one stage derivative:
@@ -10,7 +10,7 @@ Every effect acts inside each RK4 stage (it depends on that stage's v, q or ω),
 - the PWM commands reach the motors motor_delay later (a FIFO in the state, resolution: the step length).
 
 Plant (model.py) keeps the paper's two code paths: they sum the wrench in a fixed order that the reference
-results depend on (issue 3), and adding a zero effect would change −0.0 to +0.0. So Plant(params) builds this
+results depend on, and adding a zero effect would change −0.0 to +0.0. So Plant(params) builds this
 class only when params.effects_on(params) is true; with every effect off nothing here runs.
 """
 
@@ -148,7 +148,7 @@ def hover_shaft_power(params: PlantParams) -> float:
 
 
 class EffectsPlant(Plant):
-    """Plant with the issue-11 effects; Plant(params) returns one when params.effects_on(params)."""
+    """Plant with the plant effects; Plant(params) returns one when params.effects_on(params)."""
 
     def _make_battery(self) -> Battery:
         p = self.params

@@ -65,7 +65,7 @@ def check_pwm(m1: float, m2: float, m3: float, m4: float) -> None:
 class Plant:
     """The vehicle. Call set_pwm, then do_step(t, h); read the output attributes (OUTPUT_NAMES).
 
-    Plant(params) with any issue-11 effect on (params.effects_on) is an effects.EffectsPlant: the paper's
+    Plant(params) with any plant effect on (params.effects_on) is an effects.EffectsPlant: the paper's
     code paths below stay as they are, bit for bit, for every preset without those effects."""
 
     def __new__(cls, params: PlantParams | None = None) -> Plant:
@@ -192,7 +192,7 @@ class Plant:
         b4 = 0.0 if stops and m4 <= 0 else (slope * m4 + offset) * RPM_TO_RAD_S
         self._base = (b1, b2, b3, b4)
         # body wrench at the nominal voltage; without motor lag it scales with (V/V_nominal)^2
-        # Thrusts first, then their sums: the operation order of the reference results (issue 3 bit-identity;
+        # Thrusts first, then their sums: the operation order of the reference results (bit-identity;
         # k_t * (s1 + s2 + s3 + s4) rounds differently).
         kt = self._kt
         t1, t2, t3, t4 = kt * b1 * b1, kt * b2 * b2, kt * b3 * b3, kt * b4 * b4
@@ -388,7 +388,7 @@ class Plant:
                 o1 + dt * g1, o2 + dt * g2, o3 + dt * g3, o4 + dt * g4,
             )  # fmt: skip
             # p, v, ω, rotors: the classical RK4 combination, ṗ = v at the four stages, summed as the
-            # reference results were (dt*v + dt*h6*(a1 + a2 + a3) rounds differently; issue 3)
+            # reference results were (dt*v + dt*h6*(a1 + a2 + a3) rounds differently)
             px += h6 * (vx + 2.0 * ((vx + h2 * a1x) + (vx + h2 * a2x)) + (vx + dt * a3x))
             py += h6 * (vy + 2.0 * ((vy + h2 * a1y) + (vy + h2 * a2y)) + (vy + dt * a3y))
             pz += h6 * (vz + 2.0 * ((vz + h2 * a1z) + (vz + h2 * a2z)) + (vz + dt * a3z))

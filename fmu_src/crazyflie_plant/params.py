@@ -36,7 +36,7 @@ TAU_MOTOR_IDENTIFIED = 0.051
 # Förster 2015: rotor drag F_body = -(Σ|ω_i|)·diag(K_xy, K_xy, K_z)·v_body, N·s/m per rad/s of rotor speed.
 K_AERO_XY_FORSTER = 9.1785e-7
 K_AERO_Z_FORSTER = 10.311e-7
-# Parasitic drag area C_d·A of the body: issue 11's first-principles estimate.
+# Parasitic drag area C_d·A of the body: a first-principles estimate.
 CDA_ESTIMATE = 1.4e-3
 # platform_defaults_cf2.h THRUST2TORQUE, legacy propellers (the paper's flight, 2024-06, predates 2.1+).
 THRUST_TO_TORQUE_LEGACY = 0.007350862856566459
@@ -123,7 +123,7 @@ class PlantParams:
     dt_max: float = _field(
         1e-3, "s", "", "largest internal RK4 substep; a step of h uses ceil(h/dt_max) equal substeps"
     )
-    # --- issue-11 effects (effects.py). Each off value below leaves the plant bit-identical to the paper's.
+    # --- plant effects (effects.py). Each off value below leaves the plant bit-identical to the paper's.
     k_aero_xy: float = _field(
         0.0, "kg/rad", "Förster 2015: 9.1785e-7", "rotor drag per rad/s of Σ|ω_i| along body x and y, 0 = off"
     )
@@ -134,7 +134,10 @@ class PlantParams:
         1.0, "1", "", "multiplier of k_aero_xy and k_aero_z (the quantity cfsim identify fits)"
     )
     cda: float = _field(
-        0.0, "m2", "issue 11 estimate: 1.4e-3", "parasitic body drag area C_d·A, F = -½ρ·C_dA·|v|·v, 0 = off"
+        0.0,
+        "m2",
+        "first-principles estimate: 1.4e-3",
+        "parasitic body drag area C_d·A, F = -½ρ·C_dA·|v|·v, 0 = off",
     )
     rho_air: float = _field(1.225, "kg/m3", "ISA sea level", "air density of the parasitic drag")
     thrust_map: str = _field(
@@ -210,7 +213,7 @@ def _with_consistent_inertia(params: PlantParams) -> PlantParams:
 PAPER_TEXT = PlantParams(
     battery="polynomial", motor_stops_at_zero=False, tau_motor=0.0, attitude="quaternion-rk4"
 )
-# literature: every issue-11 effect at its published value, nothing fitted to a flight.
+# literature: every plant effect at its published value, nothing fitted to a flight.
 LITERATURE = _with_consistent_inertia(
     PlantParams(
         k_aero_xy=K_AERO_XY_FORSTER,
@@ -237,7 +240,7 @@ PRESETS: dict[str, PlantParams] = {
     "paper-text": PAPER_TEXT,
     "literature": LITERATURE,
     "best": _with_consistent_inertia(replace(LITERATURE, **BEST_FITTED)),
-    # the project's previous best (before issue 11): the paper's plant with the identified 51 ms rotor lag and
+    # the project's previous best: the paper's plant with the identified 51 ms rotor lag and
     # the rotor inertia it implies (1.22e-7 kg.m2); without that inertia's reaction torque the lagged plant
     # flips under the 2023.11 controller at the validation flight's 130 s step
     # (docs/investigations/best_motor_lag.md). Derived from tau_motor and Table 1, not fitted to any flight.
@@ -263,7 +266,7 @@ EFFECTS_OFF = {
 
 
 def effects_on(params: PlantParams) -> bool:
-    """True if any issue-11 effect is on (then the plant runs the generic path, effects.py)."""
+    """True if any plant effect is on (then the plant runs the generic path, effects.py)."""
     return params.battery == "ocv-ir" or any(getattr(params, n) != v for n, v in EFFECTS_OFF.items())
 
 
@@ -315,9 +318,7 @@ def validate(params: PlantParams) -> PlantParams:
             f"plant parameter motor_delay = {params.motor_delay!r} s is not a whole number of ms"
         )
     if effects_on(params) and params.attitude != "quaternion-rk4":
-        raise ValueError(
-            "the issue-11 effects (drag, thrust map, imbalance, delay, ocv-ir) need quaternion-rk4"
-        )
+        raise ValueError("the plant effects (drag, thrust map, imbalance, delay, ocv-ir) need quaternion-rk4")
     if params.attitude not in ATTITUDE_MODES:
         choices = ", ".join(ATTITUDE_MODES)
         raise ValueError(f"unknown attitude mode {params.attitude!r}; choose one of {choices}")

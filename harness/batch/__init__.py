@@ -1,7 +1,7 @@
-"""The batched engine: N Crazyflie flights at once, each lane bit-identical to the scalar models (issue 14).
+"""The batched engine: N Crazyflie flights at once, each lane bit-identical to the scalar models.
 
 `run_batch(configs)` flies a list of LaneConfig and returns one LaneResult per config, for every plant
-preset. Modules: plant.py (the paper's plant over lanes), effects.py (the plant with the issue-11 effects of
+preset. Modules: plant.py (the paper's plant over lanes), effects.py (the plant with the plant effects of
 literature and best), twin.py and pid.py (the firmware twin over lanes), vlibm.py (glibc's math functions per
 lane), metrics.py (RMSE against a log, max tilt and speed, saturation time), engine.py (the loop).
 """

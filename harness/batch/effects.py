@@ -1,4 +1,4 @@
-"""The plant with the issue-11 effects over N lanes: crazyflie_plant.effects.EffectsPlant on float64 arrays.
+"""The plant with the plant effects over N lanes: crazyflie_plant.effects.EffectsPlant on float64 arrays.
 
 The stage derivative is the scalar model's own function, crazyflie_plant.effects.make_stage_derivative, called
 with one float64 array per parameter, numpy's sqrt (correctly rounded, as math.sqrt) and the lanes' shared
@@ -200,5 +200,5 @@ class BatchEffectsPlant(BatchPlant):
 
 
 def make_batch_plant(params: list[PlantParams]) -> BatchPlant:
-    """The batch plant of the lanes' kind: BatchEffectsPlant with any issue-11 effect on, else BatchPlant."""
+    """The batch plant of the lanes' kind: BatchEffectsPlant with any plant effect on, else BatchPlant."""
     return (BatchEffectsPlant if PlantKind.of(params[0]).effects else BatchPlant)(params)

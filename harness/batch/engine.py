@@ -8,7 +8,7 @@ sample is taken every record interval, a lane whose duration is reached stops as
 plant over [t, t + 1 ms). Stopped lanes leave the arrays; the batch goes on with the rest.
 
 Lanes are grouped by what must be shared: the controller release and propellers, the plant's structural
-settings (harness.batch.plant.PlantKind: with the issue-11 effects of the literature and best presets, their
+settings (harness.batch.plant.PlantKind: with the plant effects of the literature and best presets, their
 structure too) and the PWM source. Each group is one engine; results come back in the order of the configs.
 """
 

@@ -11,7 +11,7 @@ math stays written once.
 Structural settings (attitude update, motor lag on or off, battery model, floor, dt_max, and the effects'
 structure: PlantKind) are one per batch; run_batch groups lanes by them. The paper's battery models are
 functions of time only, so each voltage is computed once per stage for all lanes, by the same scalar
-expression as crazyflie_plant.battery. The plant with issue-11 effects (crazyflie_plant.effects) is
+expression as crazyflie_plant.battery. The plant with plant effects (crazyflie_plant.effects) is
 harness/batch/effects.py, built on this class.
 """
 
@@ -42,7 +42,7 @@ _LANE_FLOATS = (
 class PlantKind:
     """What must be equal across the lanes of one batch plant: the settings that decide which operations run.
 
-    effects: any issue-11 effect on (params.effects_on; harness/batch/effects.py models them); drag and
+    effects: any plant effect on (params.effects_on; harness/batch/effects.py models them); drag and
     parasitic: the stage derivative's branches (crazyflie_plant.effects.StageStructure); delay_ms: the motor
     transport delay, whole ms."""
 
@@ -200,9 +200,7 @@ class BatchPlant(Lanes):
             if PlantKind.of(p) != kind:
                 raise ValueError(f"lane {i}: plant kind {PlantKind.of(p)} differs from lane 0's {kind}")
         if kind.effects and not self.models_effects:
-            raise ValueError(
-                "these lanes have issue-11 effects on: use harness.batch.effects.BatchEffectsPlant"
-            )
+            raise ValueError("these lanes have plant effects on: use harness.batch.effects.BatchEffectsPlant")
         if kind.attitude not in ("quaternion-rk4", "seed-per-ms"):
             raise ValueError(f"unknown attitude mode {kind.attitude!r}")
         self.kind = kind

@@ -1,4 +1,4 @@
-"""`cfsim check`: the FMI compliance and interoperability gate of the two FMUs (issue 2 of the tracker).
+"""`cfsim check`: the FMI compliance and interoperability gate of the two FMUs.
 
 Groups of checks, each in its own module:
 - static (harness.compliance.static): fmpy's validator, units, dependencies="", no continuous

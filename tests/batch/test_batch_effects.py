@@ -1,4 +1,4 @@
-"""The batched plant with issue-11 effects (harness/batch/effects.py): one batch mixes lanes with different
+"""The batched plant with plant effects (harness/batch/effects.py): one batch mixes lanes with different
 effects and effect structures, and each lane equals its scalar run (crazyflie_plant.effects.EffectsPlant
 through harness.cosim.inprocess.run_direct) bit for bit.
 

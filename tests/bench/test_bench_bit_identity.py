@@ -1,4 +1,4 @@
-"""Speed work changes no result (issue 3): flights are bit-identical to the reference and across the paths.
+"""Speed work changes no result: flights are bit-identical to the reference and across the paths.
 
 The reference fingerprints (benchmarks/reference_trajectories.json) were taken with the models as committed
 before any optimisation (commits named in the file); see benchmarks/reference.py for what a fingerprint is and
