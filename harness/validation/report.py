@@ -29,7 +29,7 @@ _COLOURS = {
     "best": "tab:purple",
     "paper-lag": "tab:brown",
     "paper-lag-no-rotor-inertia": "tab:pink",
-    "params": "tab:olive",
+    "params": "darkcyan",  # olive was hard to see on white
 }
 _UNITS = {"x": "m", "y": "m", "z": "m", "yaw": "deg", "roll": "deg", "pitch": "deg"}
 
@@ -76,10 +76,15 @@ def _finish(plt, fig, ax, path: Path, title: str, ylabel: str) -> None:
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    _legend_outside(ax)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _legend_outside(ax) -> None:
+    """The legend right of the axes, never over the data."""
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
 
 
 def _residual_plot(plt, log: Table, results: dict[str, FlightResult], name: str, path: Path) -> None:
@@ -136,7 +141,7 @@ def make_figures(
     _finish(plt, fig, ax, out_dir / "m1_pwm.png", caption, "motor 1 PWM (counts)")
     figures.append(("m1_pwm.png", caption))
 
-    fig = plt.figure(figsize=(6.5, 5.5))
+    fig = plt.figure(figsize=(6.5, 6.2))
     ax = fig.add_subplot(projection="3d")
     ax.plot(log["x_m"], log["y_m"], log["z_m"], color="k", lw=0.8, label="flight log")
     for cfg, res in results.items():
@@ -145,7 +150,7 @@ def make_figures(
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
     ax.set_title(f"path of {flight_name}")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.02), ncol=3, frameon=False)
     fig.tight_layout()
     fig.savefig(out_dir / "path_3d.png", dpi=110)
     plt.close(fig)
@@ -163,10 +168,20 @@ def _step_cell(step: dict | None) -> str:
     if step is None:
         return ""
     parts = []
+    overshoot = step.get("overshoot_pct")
     for key, unit in (("rise_s", "s"), ("overshoot_pct", "%"), ("peak_s", "s"), ("settling_s", "s")):
         v = step[key]
-        parts.append("–" if v is None or v != v else f"{v:.2f} {unit}")
+        if key == "peak_s" and (overshoot is None or not overshoot > 0.0):
+            parts.append("no peak")  # the largest value is then the window's end, not a peak
+        else:
+            parts.append("–" if v is None or v != v else f"{fixed(v)} {unit}")
     return " / ".join(parts)
+
+
+def fixed(value: float, digits: int = 2) -> str:
+    """A number to `digits` decimals, never "-0.00"."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0.0 else text
 
 
 def _step_blocks(metrics: ValidationMetrics) -> list[tuple]:
@@ -175,7 +190,9 @@ def _step_blocks(metrics: ValidationMetrics) -> list[tuple]:
     rows = []
     for k, step in enumerate(metrics.log_steps):
         unit = "deg" if step["channel"] == "yaw" else "m"
-        label = f"{step['channel']} {step['start']:.2f} → {step['target']:.2f} {unit} at {step['t0_s']:g} s"
+        label = (
+            f"{step['channel']} {fixed(step['start'])} → {fixed(step['target'])} {unit} at {step['t0_s']:g} s"
+        )
         cells = [_step_cell(step)]
         for n in names:
             sim_steps = metrics.configurations[n].steps
@@ -183,8 +200,7 @@ def _step_blocks(metrics: ValidationMetrics) -> list[tuple]:
         rows.append([label, *cells])
     text = (
         "Each cell: rise time 10–90 %, overshoot, time to peak, 2 % settling time, measured from the "
-        "setpoint "
-        "change to the next change (– : not reached within it)."
+        "setpoint change to the next change (– : not reached within it; no peak: no overshoot)."
     )
     return [("h2", "Step metrics, log and configurations"), ("p", text), ("table", header, rows)]
 
@@ -234,54 +250,75 @@ def pwm_offset_text(metrics: ValidationMetrics) -> str:
         if e.hover_pwm
     ]
     largest = max((abs(v) for v in sim_pairs), default=0.0)
+    need = (
+        "none of it (their rotors' drag torques balance at equal commands)"
+        if round(largest) == 0
+        else f"at most {largest:.0f} counts of it"
+    )
     parts.append(
         f"The logged vehicle runs the m1/m3 pair {pair:+.0f} counts against the m2/m4 pair; the two "
         "diagonal pairs spin in opposite directions, so this difference is the yaw-torque trim the real "
-        "vehicle needs (its rotors' drag torques do not balance at equal commands). The simulated vehicles "
-        f"need at most {largest:.0f} counts of it: each motor's figure shows the model offset from the log "
-        "by that trim as well as by the mean."
+        f"vehicle needs (its rotors' drag torques do not balance at equal commands). The simulated vehicles "
+        f"need {need}, so the motor 1 figure shows the model offset from the log by that trim as well as by "
+        "the mean."
     )
     return " ".join(parts)
 
 
+_KEY_FIGURES = ("step_", "roll_during", "pitch_during", "path_3d")
+
+
 def report_blocks(metrics: ValidationMetrics, figures: list[tuple[str, str]]) -> list[tuple]:
+    """The report: what was flown and the RMSE, then the figures a reader looks at first (steps, path),
+    then the details (every table, the residual and PWM figures, the reader's notes)."""
     flight = metrics.flight
     name = flight.get("name", metrics.log)
     title = (
         f"Validation: the paper's {flight.get('simulated_s', 230):g} s flight"
         if metrics.paper_flight
-        else f"Validation: {name}"
+        else f"Validation: flight `{name}`"
     )
     path = "both FMUs through the fmpy master" if metrics.path == "fmu" else "in-process models (no FMI)"
-    facts = [
-        f"flight: `{name}` ({flight.get('format', 'project')} format; "
-        f"files: {', '.join(flight.get('files', []))})",
-        f"source: {flight.get('source', '')}",
-        f"logged {flight.get('log_duration_s', 0):.2f} s in {flight.get('samples', 0)} samples; "
-        f"simulated {flight.get('simulated_s', 0):.2f} s ({metrics.samples})",
-        f"signals present: {', '.join(flight.get('signals', []))}",
+    summary = [
+        f"flight `{name}` ({flight.get('format', 'project')} format): {flight.get('source', '')}; logged "
+        f"{flight.get('log_duration_s', 0):.2f} s, simulated {flight.get('simulated_s', 0):.2f} s",
         f"{metrics.start_description}",
-        f"path: {path}; logged setpoints zero-order held; RMSE against the logged pose (pitch right-handed, "
-        "yaw error wrapped to ±180°) and the logged motor PWM where the log has it",
-        *[f"reader note: {n}" for n in flight.get("reader_notes", [])],
+        f"path: {path}",
     ]
     if metrics.interrupted:
-        facts.append("**interrupted**: only the configurations that finished are scored")
+        summary.append("**interrupted**: only the configurations that finished are scored")
     blocks: list[tuple] = [
         ("h1", title),
-        ("list", facts),
+        ("list", summary),
         ("h2", "RMSE over the whole flight (cm, deg, PWM)"),
     ]
     table, notes = _rmse_table(metrics, late=False)
     blocks.append(table)
     blocks += [("p", f"**{n}** did not finish: {m}.") for n, m in notes]
+    key = [f for f in figures if f[0].startswith(_KEY_FIGURES)]
+    rest = [f for f in figures if f not in key]
+    blocks.append(("h2", "Step responses and path"))
+    for fname, caption in key:
+        blocks += [("h3", caption), ("img", fname, caption)]
+
+    blocks.append(("h2", "Details"))
+    facts = [
+        f"files: {', '.join(flight.get('files', []))}; {flight.get('samples', 0)} samples "
+        f"({metrics.samples})",
+        f"signals present: {', '.join(flight.get('signals', []))}",
+        "logged setpoints zero-order held; RMSE against the logged pose (pitch right-handed, yaw error "
+        "wrapped to ±180°) and the logged motor PWM where the log has it",
+        *[f"reader note: {n}" for n in flight.get("reader_notes", [])],
+        f"wall time of the whole run: {metrics.wall_s_total:.1f} s",
+    ]
+    blocks.append(("list", facts))
     if any(e.rmse_late is not None for e in metrics.configurations.values()):
         table, _ = _rmse_table(metrics, late=True)
         blocks += [("h2", f"RMSE from {LATE_FROM_S:g} s on (after the start transient)"), table]
-    blocks += [("p", f"Wall time of the whole run: {metrics.wall_s_total:.1f} s."), ("h2", "Configurations")]
+    blocks.append(("h2", "Configurations"))
     items = []
     for cname, entry in metrics.configurations.items():
-        plant = ", ".join(f"{k} = {v}" for k, v in entry.plant.items())
+        plant = ", ".join(parameter_text(k, v) for k, v in entry.plant.items())
         items.append(
             f"**{cname}**: {entry.description}. Controller release `{entry.release}`; plant parameters that "
             f"differ from the FMU's defaults: {plant}."
@@ -301,10 +338,27 @@ def report_blocks(metrics: ValidationMetrics, figures: list[tuple[str, str]]) ->
     blocks += _step_blocks(metrics)
     blocks += [("h2", "Motor PWM in hover"), ("p", pwm_offset_text(metrics))]
     blocks += _segment_blocks(metrics)
-    blocks.append(("h2", "Figures"))
-    for fname, caption in figures:
+    blocks.append(("h2", "More figures"))
+    for fname, caption in rest:
         blocks += [("h3", caption), ("img", fname, caption)]
     return blocks
+
+
+def parameter_text(name: str, value: object) -> str:
+    """`name = value unit` with at most 6 significant digits; angles also in degrees."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return f"{name} = {value}"
+    try:
+        from crazyflie_plant.params import PARAM_UNITS
+    except ImportError:
+        PARAM_UNITS = {}
+    unit = PARAM_UNITS.get(name, "")
+    text = f"{name} = {value:.6g}" + (f" {unit}" if unit and unit != "1" else "")
+    if unit == "rad":
+        import math
+
+        text += f" ({math.degrees(value):.2f}°)"
+    return text
 
 
 def write_report(metrics: ValidationMetrics, csvs: dict[str, Path], log: Table, out_dir: Path) -> Path:
