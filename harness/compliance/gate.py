@@ -34,18 +34,21 @@ GROUPS = ("static", "sequence", "misuse", "libcosim", "ssp", "swap", "host")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--plant", type=Path, help="plant FMU (default: dist/CrazyfliePlant.fmu, built if stale)"
+        "--plant",
+        type=Path,
+        help="plant FMU (default: CrazyfliePlant.fmu in --dist, built if missing or stale)",
     )
     parser.add_argument(
         "--controller",
         type=Path,
-        help="controller FMU (default: dist/CrazyflieController.fmu, built if stale)",
+        help="controller FMU (default: CrazyflieController.fmu in --dist, built if missing or stale)",
     )
     parser.add_argument(
         "--dist",
         type=Path,
         help="directory of the FMUs and CrazyflieSystem.ssp, built there if missing or stale "
-        "(default: beside --plant when both FMUs are given, else the cache directory, see harness.resources)",
+        "(default: beside --plant when both FMUs are given, else the cache directory: $CFSIM_CACHE, else "
+        "$XDG_CACHE_HOME/cfsim, else ~/.cache/cfsim)",
     )
     parser.add_argument(
         "--report",

@@ -61,3 +61,14 @@ def test_every_path_a_report_writes_exists(module):
     )
     missing = sorted(p for p in paths_in(text) if not (REPO / p).exists())
     assert not missing, f"{module} writes paths that do not exist: {missing}"
+
+
+LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")
+
+
+@pytest.mark.parametrize("doc", _docs(), ids=lambda p: str(p.relative_to(REPO)))
+def test_every_relative_link_resolves(doc):
+    links = [m.group(1) for m in LINK.finditer(doc.read_text(encoding="utf-8"))]
+    local = [target for target in links if "://" not in target and not target.startswith("mailto:")]
+    missing = sorted(t for t in local if not (doc.parent / t).exists())
+    assert not missing, f"{doc.relative_to(REPO)} links to files that do not exist: {missing}"

@@ -245,6 +245,10 @@ def test_help_and_version_agree_with_the_code(capsys):
         cli.main(["--version"])
     assert capsys.readouterr().out.startswith("cfsim 0.")
     with pytest.raises(SystemExit):
+        cli.main(["check", "--help"])
+    check = " ".join(capsys.readouterr().out.split())
+    assert "dist/CrazyfliePlant.fmu" not in check and "~/.cache/cfsim" in check  # where the README says
+    with pytest.raises(SystemExit):
         cli.main(["bench", "--help"])
     assert "issue" not in capsys.readouterr().out
 
