@@ -145,7 +145,7 @@ def run_sweep(
             if tasks and (dask_local is not None or scheduler is not None):
                 run_dask(ctx, tasks, on_result, local_workers=dask_local, scheduler=scheduler)
             elif tasks:
-                run_local(ctx, tasks, on_result, jobs, meter.in_flight if engine == "batched" else None)
+                run_local(ctx, tasks, on_result, jobs, meter.in_flight)
         except KeyboardInterrupt:
             meter.close()
             print(

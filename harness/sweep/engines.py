@@ -96,7 +96,8 @@ def _fly_on_pool(
 ):
     """Fly tasks with at most `jobs` in flight, so that when a worker dies the flights it may have been flying
     are known: return (those flights, the ones not started) then, or ([], []) when all are done.
-    on_progress(flights): how many flights the batches in flight have flown, every POLL_S."""
+    on_progress(flights): how many flights the batches in flight have flown (0 through the FMUs), every
+    POLL_S."""
     from collections import deque
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -111,10 +112,14 @@ def _fly_on_pool(
             while queue and len(running) < jobs:
                 slot, task = queue.popleft()
                 running[pool.submit(_fly_local, task, slot)] = (slot, task)
-            done, _ = wait(running, timeout=POLL_S if batched else None, return_when=FIRST_COMPLETED)
+            polled = on_progress is not None
+            done, _ = wait(running, timeout=POLL_S if polled else None, return_when=FIRST_COMPLETED)
             finished = [(fut, running.pop(fut)[1]) for fut in done]
-            if batched:  # before the finished flights are counted, so that none is counted twice
-                on_progress(sum(shared[slot] * len(t["batch"]) for slot, t in running.values()))
+            if polled:  # before the finished flights are counted, so that none is counted twice; through
+                # the FMUs nothing is counted in flight, but the call keeps the progress line alive
+                on_progress(
+                    sum(shared[slot] * len(t["batch"]) for slot, t in running.values()) if batched else 0.0
+                )
             broken = []
             for fut, task in finished:
                 try:

@@ -190,9 +190,9 @@ td,th{{border:1px solid #ccc;padding:2px 6px;text-align:right}} img{{max-width:1
 <body><h1>{title}</h1>
 <p>Design: {html.escape(manifest["design"])}; varied: {html.escape(", ".join(varied) or "nothing")};
 metric: <b>{html.escape(metric)}</b> (definitions: harness/validation/flightmetrics.py).
-Metrics come from the flight's recorded samples (every 10 ms unless the spec says otherwise): a diverged
-flight's max_tilt_deg is the largest tilt of its last recorded sample and those before, so it can stay below the
-90° its message names, which the master saw at a 1 ms tick between two samples.</p>
+Metrics come from the flight's recorded samples (every 10 ms unless the spec says otherwise): a
+diverged flight's max_tilt_deg is the largest tilt of its last recorded sample and those before, so it
+can stay below the 90° its message names, which the master saw at a 1 ms tick between two samples.</p>
 {images}
 <h2>Status</h2>{_html_table(status_table(table, manifest["scenarios"]))}
 <h2>Worst cases by {html.escape(metric)}</h2>{_html_table(worst_cases(table, metric, varied, top))}

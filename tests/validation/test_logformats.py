@@ -1,4 +1,4 @@
-"""Flight-log readers (harness/validation/logformats.py) against the paper's flight rewritten as the client writes it.
+"""Flight-log readers (harness/validation/logformats.py) against the paper's flight as the client writes it.
 
 The cfclient fixture is built here from harness/data/flight230_validation.csv: the shipped log blocks
 (harness/data/cfclient_log), firmware variable names, Timestamp in ms with +-2 ms jitter per block and row,
