@@ -162,11 +162,11 @@ def test_the_progress_line_counts_flights_flown_in_running_batches():
     out = io.StringIO()
     meter = SweepProgress(10, 0, enabled=True, stream=out)
     meter.in_flight(2.5)
-    assert "sweep: 0/10 flights (+2.5 flown in running batches)" in out.getvalue()
+    assert "sweep: 0/10 flights (+2 flown in running batches)" in out.getvalue()  # whole flights
     assert "ETA" in out.getvalue()  # a rate from the running batches before any flight is stored
     meter.in_flight(0.0)
     meter.update(True)
-    assert out.getvalue().rsplit("\r", 1)[-1].startswith("sweep: 1/10 flights, ")
+    assert meter.line().startswith("sweep: 1/10 flights, ")
 
 
 def test_a_sweep_too_small_to_pay_off_batched_says_so(grid_runs, tmp_path, capsys):
