@@ -119,7 +119,7 @@ def test_a_60_s_log_simulates_60_s_and_its_report_is_about_that_log(sixty):
     rows = (sixty / "trajectory_firmware-2023.11.csv").read_text().splitlines()
     assert len(rows) == 1 + 6001 and rows[-1].startswith("60.0")
     report = (sixty / "report.md").read_text()
-    assert report.startswith("# Validation: my_flight_60s.csv")
+    assert report.startswith("# Validation: flight `my_flight_60s.csv`")
     assert "Table 3" not in report and "CrazyflieSimulation" not in report
     assert "start protocol `log`" in report and "The log has no motor PWM" in report
     metrics = json.loads((sixty / "metrics.json").read_text())
