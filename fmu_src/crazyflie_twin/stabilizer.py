@@ -17,6 +17,8 @@ from __future__ import annotations
 import copy
 import math
 
+from .commander import COMMANDER_PRIORITY_HIGHLEVEL, Commander
+from .commander_types import FullSetpoint
 from .controller_pid import ATTITUDE_RATE, ControllerPid, rate_do_execute
 from .motors import make_compensation
 from .params import PARAMETERS, check_parameters, parameter_defaults
@@ -29,6 +31,7 @@ from .power_distribution_quadrotor import (
 from .profiles import DEFAULT_PROPELLERS, DEFAULT_RELEASE, check_propellers, get_profile
 from .sensors import GyroFilter
 from .stabilizer_types import MODES_NULL, MODES_POSITION, Control, SensorData, Setpoint, State
+from .supervisor import Supervisor
 
 RAD2DEG = 180.0 / math.pi
 TICK = 0.001
@@ -41,6 +44,7 @@ INPUT_NAMES = (
 )  # fmt: skip
 INPUT_START = {"sp_active": True, "z_sp": 0.5, "vbat": 3.7}  # pmInit starts the measured voltage at 3.7 V
 
+_COMMANDER_ATTRS = ("commander", "supervisor", "_hl_setpoint", "acc_x", "acc_y", "acc_z")
 _STATE_ATTRS = (
     "_controller", "_gyro_filter", "_control", "_setpoint", "_state", "_sensors", "_mixer",
     "_step", "_next_index", "_vbat_filtered", "_vbat_used", "_u", "_bc", "_m", "_pwm", "_capped",
@@ -68,6 +72,10 @@ class Stabilizer:
         self._params = values
         for name in INPUT_NAMES:
             setattr(self, name, INPUT_START.get(name, 0.0))
+        # The commander path (docs/FIRMWARE.md §17.9): off by default, so the FMU's position-mode inputs
+        # drive the controller. The accelerometer (g, body frame) only feeds the supervisor's tumble check.
+        self.use_commander = False
+        self.acc_x, self.acc_y, self.acc_z = 0.0, 0.0, 1.0
         self.reset()
 
     # -- configuration --------------------------------------------------------------------------------------
@@ -121,12 +129,19 @@ class Stabilizer:
         self._m = [0, 0, 0, 0]
         self._pwm = [0.0, 0.0, 0.0, 0.0]
         self._capped = False
+        firmware = prof.name in ("2023.11", "2026.08")
+        self.commander = Commander(self.release) if firmware else None
+        self.supervisor = Supervisor(self.release) if firmware else None
+        self._hl_setpoint = FullSetpoint(num)  # stabilizer.c's tempSetpoint
 
     # -- state ----------------------------------------------------------------------------------------------
 
     def get_state(self) -> dict:
         """A deep, picklable copy of every hidden state (and the inputs and parameters)."""
         state = {name: getattr(self, name) for name in _STATE_ATTRS}
+        if self.use_commander:  # the FMU never sets it: its state format stays as it is
+            state.update({name: getattr(self, name) for name in _COMMANDER_ATTRS})
+            state["use_commander"] = True
         state["inputs"] = {name: getattr(self, name) for name in INPUT_NAMES}
         state["params"] = self._params
         state["release"] = self.release
@@ -142,6 +157,10 @@ class Stabilizer:
         state = copy.deepcopy(state)
         for name in _STATE_ATTRS:
             setattr(self, name, state[name])
+        for name in _COMMANDER_ATTRS:
+            if name in state:
+                setattr(self, name, state[name])
+        self.use_commander = state.get("use_commander", False)
         for name, value in state["inputs"].items():
             setattr(self, name, value)
         self._params = state["params"]
@@ -184,6 +203,10 @@ class Stabilizer:
         vel = state.velocity
         vel.x, vel.y, vel.z = vx, vy, vz
 
+        if self.use_commander:
+            self._tick_commander(step, sensors, state, vbat)
+            return
+
         # commanderGetSetpoint: absolute position and yaw, or the null setpoint (every mode off, every field
         # 0).
         sp_pos = setpoint.position
@@ -205,6 +228,42 @@ class Stabilizer:
             self._control_motors_seed(step)
         else:
             self._control_motors(vbat)
+        self._step = step + 1
+
+    def _tick_commander(self, step: int, sensors, state, vbat) -> None:
+        """stabilizerTask's setpoint part (docs/FIRMWARE.md §17.9): the high-level commander on its 100 Hz
+        steps into the commander at HIGHLEVEL priority, the commander's setpoint, the supervisor's 25 Hz
+        update and override, the controller, and the motors only if the supervisor allows them."""
+        cmd = self.commander
+        sup = self.supervisor
+        if cmd is None:
+            raise ValueError(
+                f"release {self.release!r} has no commander: use_commander needs a firmware release"
+            )
+        hl = cmd.high_level
+        now_ms = step - 1  # tick n runs at (n - 1) ms
+        fw2026 = sup.fw2026
+        if fw2026:
+            allowed = sup.can_fly()
+        else:
+            allowed = sup.are_motors_allowed_to_run()
+        hl.block(not allowed)
+        if (allowed or not fw2026) and hl.get_setpoint(self._hl_setpoint, state, step, now_us=now_ms * 1000):
+            cmd.set_setpoint(self._hl_setpoint, COMMANDER_PRIORITY_HIGHLEVEL, now_ms)
+        setpoint = cmd.get_setpoint(state, now_ms)
+        if fw2026 and not allowed:
+            setpoint = FullSetpoint(self.profile.num)  # fresh commander state, no flight setpoint
+        acc = (self.acc_x, self.acc_y, self.acc_z)
+        sup.update(acc, setpoint, self._m, step, now_ms, hl.state)
+        sup.override_setpoint(setpoint)
+        self._setpoint = setpoint
+        self._controller.controller_pid(self._control, setpoint, sensors, state, step)
+        run = sup.are_motors_allowed_to_run() if fw2026 else allowed
+        if run:
+            self._control_motors(vbat)
+        else:  # motorsStop
+            for i in range(4):
+                self._m[i] = 0
         self._step = step + 1
 
     def firmware_inputs(self) -> tuple:
