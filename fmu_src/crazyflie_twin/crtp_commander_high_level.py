@@ -86,6 +86,8 @@ class HighLevelCommander:
         self.vel = VZERO
         self.yaw = ZERO
         self.now_us = 0
+        self.default_takeoff_velocity = DEFAULT_TAKEOFF_VELOCITY  # params hlCommander.vtoff, .vland
+        self.default_landing_velocity = DEFAULT_LANDING_VELOCITY
         # go_to's (and go_to2's, spiral's) function-static traj_eval: acc and omega stay 0
         self._static_ev = TrajEval()
 
@@ -222,7 +224,7 @@ class HighLevelCommander:
         if height_is_relative:
             h = h + self.pos[2]
         v = _f(velocity)
-        v = v if v > ZERO else DEFAULT_TAKEOFF_VELOCITY
+        v = v if v > ZERO else f32(self.default_takeoff_velocity)
         duration = abs(h - self.pos[2]) / v
         return self.planner.plan_takeoff(self.pos, self.yaw, h, hover_yaw, duration, t)
 
@@ -241,7 +243,7 @@ class HighLevelCommander:
         if height_is_relative:
             h = self.pos[2] - h
         v = _f(velocity)
-        v = v if v > ZERO else DEFAULT_LANDING_VELOCITY
+        v = v if v > ZERO else f32(self.default_landing_velocity)
         duration = abs(h - self.pos[2]) / v
         return self.planner.plan_land(self.pos, self.yaw, h, hover_yaw, duration, t)
 
