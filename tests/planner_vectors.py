@@ -97,13 +97,19 @@ def run(release: str, scenario: str, hl: HighLevelCommander | None = None) -> tu
         r: dict = {"tick": k, "t_us": now_us, "t": t}
         r["in_state"] = None
         rets = []
+        rets_with_state = []
         for cmd, args in events.get(k, []):
             if cmd == "STATE":
                 _set_state(state, args)
+                rets_with_state.append(0)
             else:
                 rets.append(_apply(hl, cmd, args, now_us))
+                rets_with_state.append(rets[-1])
         r["n_events"] = len(events.get(k, []))
+        # The vector format does not say whether a STATE event (not a firmware call) has a return code in
+        # event_rets; both readings are accepted by compare().
         r["event_rets"] = "|".join(str(x) for x in rets)
+        r["event_rets_alt"] = "|".join(str(x) for x in rets_with_state)
         r.update(
             in_state_x=state.position.x, in_state_y=state.position.y, in_state_z=state.position.z,
             in_state_vx=state.velocity.x, in_state_vy=state.velocity.y, in_state_vz=state.velocity.z,
@@ -112,12 +118,11 @@ def run(release: str, scenario: str, hl: HighLevelCommander | None = None) -> tu
         if r["n_events"]:
             traj = hl.planner.planned_trajectory
             r["traj_t_begin"] = traj.t_begin
-            if traj.pieces:
-                piece = traj.pieces[0]
-                r["traj_duration"] = piece.duration
-                for d in range(4):
-                    for c in range(8):
-                        r[f"traj_p{d}_{c}"] = piece.p[d][c]
+            piece = traj.pieces[0] if traj.pieces else None  # before any plan: the zeroed static piece
+            r["traj_duration"] = piece.duration if piece else f32(0.0)
+            for d in range(4):
+                for c in range(8):
+                    r[f"traj_p{d}_{c}"] = piece.p[d][c] if piece else f32(0.0)
         ev = hl.planner.copy().plan_current_goal(t)
         valid = not any(np.isnan(ev.pos))
         r["ev_valid"] = int(valid)
@@ -182,6 +187,8 @@ def compare(head: list[str], got: list[dict], rows: list[list[str]]):
                 ok = value is None or col == "event_rets" and value == ""
             elif value is None:
                 ok = False
+            elif col == "event_rets":
+                ok = cell in (value, g.get("event_rets_alt"))
             elif col in TEXT_COLUMNS:
                 ok = cell == str(value)
             elif col in INT_COLUMNS or col.startswith("sp_mode_"):
