@@ -254,7 +254,9 @@ class Stabilizer:
         if fw2026 and not allowed:
             setpoint = FullSetpoint(self.profile.num)  # fresh commander state, no flight setpoint
         acc = (self.acc_x, self.acc_y, self.acc_z)
-        sup.update(acc, setpoint, self._m, step, now_ms, hl.state)
+        # 2026.08's 25 Hz update reads crtpCommanderHighLevelIsTrajectoryFinished for its info bits
+        finished = fw2026 and step % 40 == 0 and hl.planner.plan_is_finished(hl._t(now_ms * 1000))
+        sup.update(acc, setpoint, self._m, step, now_ms, hl.state, finished)
         sup.override_setpoint(setpoint)
         self._setpoint = setpoint
         self._controller.controller_pid(self._control, setpoint, sensors, state, step)

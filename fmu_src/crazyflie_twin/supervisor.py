@@ -200,10 +200,12 @@ class Supervisor:
             self.request_arming(True)
 
     def update(
-        self, acc, setpoint: FullSetpoint, motor_ratios, step: int, tick: int, hl_state: int = 0
-    ) -> None:
+        self, acc, setpoint: FullSetpoint, motor_ratios, step: int, tick: int, hl_state: int = 0,
+        hl_finished: bool = False,
+    ) -> None:  # fmt: skip
         """supervisorUpdate: acc in g (body frame), the setpoint the commander handed out (its timestamp
-        is the watchdog's), the motor ratios of the last tick, the stabilizer step and tick (ms)."""
+        is the watchdog's), the motor ratios of the last tick, the stabilizer step and tick (ms); the
+        high-level planner's state and whether its trajectory is finished feed 2026.08's info bits."""
         if step % (RATE_MAIN_LOOP // RATE_SUPERVISOR) != 0:
             return
         conditions = self._conditions(acc, setpoint.timestamp, motor_ratios, tick)
@@ -213,9 +215,9 @@ class Supervisor:
             self.state_name = new
             self._post_transition(previous, tick)
         self.latest_conditions = conditions
-        self._update_log(conditions, hl_state)
+        self._update_log(conditions, hl_state, hl_finished)
 
-    def _update_log(self, conditions: int, hl_state: int) -> None:
+    def _update_log(self, conditions: int, hl_state: int, hl_finished: bool = False) -> None:
         self.can_fly_log = self.can_fly() if self.fw2026 else self.are_motors_allowed_to_run()
         self.is_flying = self.state_name in ("Flying", "WarningLevelOut")
         self.is_tumbled = (conditions & sm.CB_IS_TUMBLED) != 0
@@ -232,6 +234,8 @@ class Supervisor:
                 bits |= 0x0080
             if hl_state & 1:  # TRAJECTORY_STATE_FLYING bit: flying or landing
                 bits |= 0x0100
+            if hl_finished:
+                bits |= 0x0200
             if hl_state == 4:
                 bits |= 0x0400
         self.info_bitfield = bits
