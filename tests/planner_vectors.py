@@ -75,8 +75,8 @@ def _set_state(state: State, a: list[str]) -> None:
     state.attitude.yaw = v[6]
 
 
-def run(release: str, scenario: str, hl: HighLevelCommander | None = None) -> tuple[list[str], list[dict]]:
-    """The twin's rows (column -> value) for the scenario, with the firmware file's header."""
+def run(release: str, scenario: str, max_rows: int | None = None) -> tuple[list[str], list[dict]]:
+    """The twin's rows (column -> value) for the scenario (its first max_rows), with the file's header."""
     _, ev_rows = read_csv(PLANNER_DIR / release / f"planner_{scenario}_events.csv.gz")
     head, out_rows = read_csv(PLANNER_DIR / release / f"planner_{scenario}.csv.gz")
     events: dict[int, list] = {}
@@ -87,11 +87,11 @@ def run(release: str, scenario: str, hl: HighLevelCommander | None = None) -> tu
             _set_state(state, args)
         else:
             events.setdefault(tick, []).append((cmd, args))
-    hl = hl or HighLevelCommander(release)
+    hl = HighLevelCommander(release)
     jerk = "ev_jerk_x" in head
     sp = FullSetpoint()
     out = []
-    for k in range(len(out_rows)):
+    for k in range(len(out_rows) if max_rows is None else min(max_rows, len(out_rows))):
         now_us = k * 1000
         t = f32(now_us / 1e6)
         r: dict = {"tick": k, "t_us": now_us, "t": t}

@@ -9,6 +9,7 @@ command the release does not have. Time is the firmware's `float t = usecTimesta
 
 from __future__ import annotations
 
+import functools
 import struct
 
 import numpy as np
@@ -71,6 +72,18 @@ _LAYOUTS = {
 
 def _f(x) -> np.float32:
     return f32(x)
+
+
+def _ieee(method):
+    """Run a command with IEEE semantics and no numpy warnings: a zero duration or a zero thrust vector
+    divides by zero to inf/NaN as the C does (docs/FIRMWARE.md §17.3), without a console warning."""
+
+    @functools.wraps(method)
+    def quiet(*args, **kwargs):
+        with np.errstate(all="ignore"):
+            return method(*args, **kwargs)
+
+    return quiet
 
 
 class HighLevelCommander:
@@ -138,6 +151,10 @@ class HighLevelCommander:
         (a trajectory setpoint, or the null setpoint while IDLE)."""
         if step % (RATE_MAIN_LOOP // RATE_HL_COMMANDER) != 0:
             return False
+        return self._evaluate(setpoint, state, now_us)
+
+    @_ieee
+    def _evaluate(self, setpoint: FullSetpoint, state, now_us: int | None) -> bool:
         t = self._t(now_us)
         ev = self.planner.plan_current_goal(t)
         planner = self.planner
@@ -172,6 +189,7 @@ class HighLevelCommander:
         self.group_mask = int(group_mask) & 0xFF
         return 0
 
+    @_ieee
     def takeoff(self, height, yaw, use_current_yaw: bool, duration, group_mask: int = 0, now_us=None) -> int:
         """COMMAND_TAKEOFF_2: to the absolute height in `duration` s; yaw (rad) or the current yaw."""
         if self.is_blocked:
@@ -182,6 +200,7 @@ class HighLevelCommander:
         hover_yaw = self.yaw if use_current_yaw else _f(yaw)
         return self.planner.plan_takeoff(self.pos, self.yaw, _f(height), hover_yaw, _f(duration), t)
 
+    @_ieee
     def land(self, height, yaw, use_current_yaw: bool, duration, group_mask: int = 0, now_us=None) -> int:
         """COMMAND_LAND_2: down to the absolute height in `duration` s, then IDLE (motors off)."""
         if self.is_blocked:
@@ -192,6 +211,7 @@ class HighLevelCommander:
         hover_yaw = self.yaw if use_current_yaw else _f(yaw)
         return self.planner.plan_land(self.pos, self.yaw, _f(height), hover_yaw, _f(duration), t)
 
+    @_ieee
     def takeoff_v1(self, height, duration, group_mask: int = 0, now_us=None) -> int:
         """The deprecated COMMAND_TAKEOFF (still handled by both releases): hover yaw 0."""
         if self.is_blocked:
@@ -201,6 +221,7 @@ class HighLevelCommander:
         t = self._t(now_us)
         return self.planner.plan_takeoff(self.pos, self.yaw, _f(height), ZERO, _f(duration), t)
 
+    @_ieee
     def land_v1(self, height, duration, group_mask: int = 0, now_us=None) -> int:
         if self.is_blocked:
             return EBUSY
@@ -209,6 +230,7 @@ class HighLevelCommander:
         t = self._t(now_us)
         return self.planner.plan_land(self.pos, self.yaw, _f(height), ZERO, _f(duration), t)
 
+    @_ieee
     def takeoff_with_velocity(
         self, height, height_is_relative: bool, yaw, use_current_yaw: bool, velocity, group_mask: int = 0,
         now_us=None,
@@ -228,6 +250,7 @@ class HighLevelCommander:
         duration = abs(h - self.pos[2]) / v
         return self.planner.plan_takeoff(self.pos, self.yaw, h, hover_yaw, duration, t)
 
+    @_ieee
     def land_with_velocity(
         self, height, height_is_relative: bool, yaw, use_current_yaw: bool, velocity, group_mask: int = 0,
         now_us=None,
@@ -253,6 +276,7 @@ class HighLevelCommander:
             self.planner.plan_stop()
         return 0
 
+    @_ieee
     def _go_to(self, relative: bool, linear: bool, x, y, z, yaw, duration, group_mask, now_us) -> int:
         if self.is_blocked:
             return EBUSY
@@ -279,6 +303,7 @@ class HighLevelCommander:
             return ENOEXEC
         return self._go_to(relative, bool(linear), x, y, z, yaw, duration, group_mask, now_us)
 
+    @_ieee
     def spiral(
         self, sideways: bool, clockwise: bool, phi, r0, rf, dz, duration, group_mask: int = 0, now_us=None
     ) -> int:

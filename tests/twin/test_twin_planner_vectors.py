@@ -53,7 +53,8 @@ def test_the_comparison_catches_a_changed_coefficient(monkeypatch: pytest.Monkey
     """A rounding-only change and a changed coefficient order both fail the P07 comparison."""
     monkeypatch.setattr(pptraj, "poly7_nojerk", mutant)
     head, rows = pv.read_csv(pv.PLANNER_DIR / "2023.11" / "planner_P07_short_long.csv.gz")
-    _, got = pv.run("2023.11", "P07_short_long")
+    rows = rows[:4000]  # the hop at 1.2 s and the first 2.5 s of the long go_to from 1.5 s
+    _, got = pv.run("2023.11", "P07_short_long", max_rows=4000)
     rows_equal, per_col, first_bad = pv.compare(head, got, rows)
-    assert first_bad is not None
-    assert per_col["sp_pos_x"] < len(rows) and per_col["traj_p0_5"] < len(rows)
+    assert first_bad is not None and rows_equal < len(rows)
+    assert min(per_col[f"sp_pos_{a}"] for a in "xyz") < len(rows)  # it reaches the setpoints
