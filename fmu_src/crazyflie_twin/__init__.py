@@ -6,11 +6,15 @@ profile of the paper's Simulink controller (docs/SEED_MODEL.md), which is not th
 code.
 """
 
+from .commander import Commander
+from .commander_types import FullSetpoint
 from .params import PARAMETER_NAMES, PARAMETERS, parameter_defaults
 from .profiles import PROFILES, PROPELLERS
 from .stabilizer import INPUT_NAMES, Stabilizer
 
 __all__ = [
+    "Commander",
+    "FullSetpoint",
     "INPUT_NAMES",
     "PARAMETERS",
     "PARAMETER_NAMES",
