@@ -266,6 +266,9 @@ class Stabilizer:
         else:  # motorsStop
             for i in range(4):
                 self._m[i] = 0
+        # a command given before the next tick gets that tick's time (the planner vectors' convention:
+        # events of tick k at k ms, then the setpoint)
+        hl.now_us = (now_ms + 1) * 1000
         self._step = step + 1
 
     def firmware_inputs(self) -> tuple:

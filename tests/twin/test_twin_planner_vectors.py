@@ -58,3 +58,44 @@ def test_the_comparison_catches_a_changed_coefficient(monkeypatch: pytest.Monkey
     rows_equal, per_col, first_bad = pv.compare(head, got, rows)
     assert first_bad is not None and rows_equal < len(rows)
     assert min(per_col[f"sp_pos_{a}"] for a in "xyz") < len(rows)  # it reaches the setpoints
+
+
+@pytest.mark.parametrize("release", pv.RELEASES)
+def test_the_stabilizer_path_hands_the_controller_the_vector_setpoints(release: str) -> None:
+    """P02 through Stabilizer.use_commander: the takeoff (200 ms) and landing (3 s) commands given between
+    ticks, the state inputs from the vector; at each 100 Hz step s (time s - 1 ms) the controller's setpoint
+    must equal the vector's setpoint of tick s - 1 bit for bit, through the landing and the null setpoints."""
+    import math
+
+    import numpy as np
+    from crazyflie_twin import Stabilizer
+
+    head, rows = pv.read_csv(pv.PLANNER_DIR / release / "planner_P02_takeoff_land.csv.gz")
+    col = {name: i for i, name in enumerate(head)}
+    stab = Stabilizer(release)
+    stab.use_commander = True
+    hl = stab.commander.high_level
+    compared = 0
+    for s in range(1, 6500):
+        row = rows[s - 1]
+        for name in ("x", "y", "z", "vx", "vy", "vz"):
+            setattr(stab, name, float(np.float32(row[col[f"in_state_{name}"]])))
+        stab.yaw = math.radians(float(np.float32(row[col["in_state_yaw_deg"]])))
+        stab.tick()
+        if s % 10 == 0 and s - 1 >= 200:
+            sp = stab._setpoint
+            got = (
+                sp.position.x, sp.position.y, sp.position.z, sp.velocity.x, sp.velocity.y, sp.velocity.z,
+                sp.attitude.yaw, sp.attitude_rate.roll, sp.attitude_rate.pitch, sp.attitude_rate.yaw,
+            )  # fmt: skip
+            names = ("sp_pos_x", "sp_pos_y", "sp_pos_z", "sp_vel_x", "sp_vel_y", "sp_vel_z", "sp_yaw_deg")
+            names += ("sp_rate_roll_dps", "sp_rate_pitch_dps", "sp_rate_yaw_dps")
+            want = tuple(np.float32(row[col[n]]) for n in names)
+            assert [pv._bits(g) for g in got] == [pv._bits(w) for w in want], f"step {s}"
+            assert tuple(sp.mode) == tuple(int(row[col[f"sp_mode_{m}"]]) for m in sp.mode._fields)
+            compared += 1
+        if s == 200:  # tick 200 ran at 199 ms; the next one runs at 200 ms
+            assert hl.takeoff(0.5, 0.0, True, 1.5) == 0  # stamped 200 ms, the vector's tick
+        if s == 3000:
+            assert hl.land(0.0, 0.0, True, 2.0) == 0
+    assert compared == 629
