@@ -190,3 +190,26 @@ def test_high_level_takeoff_through_the_stabilizer(release: str) -> None:
     changes = [step for (step, z), (_, z0) in zip(seen[1:], seen[:-1], strict=True) if z != z0]
     assert changes and all(step % 10 == 0 for step in changes)
     assert stab._setpoint.mode == (1, 1, 1, 0, 0, 1, 0)
+
+
+@pytest.mark.parametrize("release", RELEASES)
+def test_alt_hold_vertical_velocity(release: str) -> None:
+    stab = _ready(release)
+    _send(stab, generic.alt_hold(3.0, -1.0, 0.0, 0.2))  # roll, pitch deg, yaw rate, vz m/s
+    _run_to_position_tick(stab)
+    assert stab.cmd_thrust == pytest.approx(_pi(25, 15, 0.2) * 1000 + 36000, rel=1e-6)  # vz PID directly
+    assert stab.att_sp_roll == 3.0 and stab.att_sp_pitch == -1.0
+
+
+def test_manual_rate_mode_2026() -> None:
+    """2026.08 manual packet (type 11) with the rate flag: roll/pitch rates go straight to the rate PIDs,
+    thrust is the packet's uint16."""
+    import struct
+
+    stab = _ready("2026.08")
+    sp = stab.commander.decode_generic(struct.pack("<BfffHb", 11, 30.0, -20.0, 0.0, 25000, 1))
+    _send(stab, sp)
+    stab.tick()
+    stab.tick()
+    assert stab.rate_sp_roll == 30.0 and stab.rate_sp_pitch == -20.0
+    assert stab.cmd_thrust == 25000.0
