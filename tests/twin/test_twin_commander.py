@@ -6,6 +6,7 @@ Expected values are the C source's rules worked by hand, not the twin's output.
 
 from __future__ import annotations
 
+import math
 import struct
 
 import numpy as np
@@ -192,3 +193,42 @@ def test_rpyt_thrust_lock_limits_and_stale_fields() -> None:
     cmd.hover(0.1, 0.0, 0.0, 0.5)  # the generic decoder zeroes the shared setpoint ...
     sp = cmd.rpyt(0.0, 0.0, 0.0, 20000)
     assert sp.velocity_body and sp.position.z == f32(0.5)  # ... RPYT leaves the fields it does not write
+
+
+@pytest.mark.parametrize(
+    ("sideways", "clockwise"), [(False, False), (False, True), (True, False), (True, True)]
+)
+def test_spiral_geometry(sideways: bool, clockwise: bool) -> None:
+    """2026.08 SPIRAL from rest at (0.2, -0.1, 1.0), yaw 30 deg: a quarter turn from radius 0.5 to 0.3 m,
+    rising 0.2 m in 4 s. Geometry, not the C: start and end lie r0 and rf from one centre (to the left of the
+    heading for a counter-clockwise forward spiral, on the heading's line for a sideways one), 90 deg apart;
+    the yaw turns by the arc angle (counter-clockwise positive); the start velocity is the arc's tangential
+    speed r0 phi / T plus the radial rate (rf - r0) / T. Float32 Horner sums at T = 4 s: 1e-4 tolerance."""
+    hl = HighLevelCommander("2026.08")
+    _tick(hl, _state(0.2, -0.1, 1.0, 30.0), 0)
+    phi, r0, rf, dz, T = math.pi / 2, 0.5, 0.3, 0.2, 4.0
+    assert hl.spiral(sideways, clockwise, phi, r0, rf, dz, T, now_us=10_000) == 0
+    piece = hl.planner.planned_trajectory.pieces[0]
+    start = np.array([float(piece.p[d][0]) for d in range(3)])
+    end = np.array([sum(float(c) * T**i for i, c in enumerate(piece.p[d])) for d in range(3)])
+    yaw0 = float(piece.p[3][0])
+    yaw_end = sum(float(c) * T**i for i, c in enumerate(piece.p[3]))
+    turn = -phi if clockwise else phi
+    assert yaw_end - yaw0 == pytest.approx(turn, abs=1e-4)
+    assert end[2] - start[2] == pytest.approx(dz, abs=1e-6)
+    # the centre: r0 from the start, perpendicular to the heading (forward) or along it (sideways)
+    h = np.array([math.cos(yaw0), math.sin(yaw0)])
+    left = np.array([-h[1], h[0]])
+    sense = 1 if clockwise else -1
+    centre = start[:2] + (sense * r0 * h if sideways else -sense * r0 * left)
+    assert np.linalg.norm(start[:2] - centre) == pytest.approx(r0, abs=1e-6)
+    assert np.linalg.norm(end[:2] - centre) == pytest.approx(rf, abs=1e-4)
+    a0, a1 = start[:2] - centre, end[:2] - centre
+    swept = math.atan2(a0[0] * a1[1] - a0[1] * a1[0], a0 @ a1)
+    assert swept == pytest.approx(turn, abs=1e-4)
+    v0 = np.array([float(piece.p[0][1]), float(piece.p[1][1])])
+    tangential = v0 @ np.array([-a0[1], a0[0]]) / r0
+    radial = v0 @ a0 / r0
+    assert tangential == pytest.approx(r0 * turn / T, abs=1e-6) and radial == pytest.approx(
+        (rf - r0) / T, abs=1e-6
+    )
