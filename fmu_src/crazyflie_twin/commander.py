@@ -64,7 +64,7 @@ class Commander:
     def relax_priority(self) -> None:
         """commanderRelaxPriority: tell the high-level commander the last state, priority to LOWEST."""
         if self._last_state is not None:
-            self.high_level.tell_state(self._last_state)
+            self.high_level.tell_state(_state_from_values(self._last_state))
         self._priority = COMMANDER_PRIORITY_LOWEST
 
     def notify_setpoint_stop(self, remain_valid_ms: int, now_ms: int) -> None:
@@ -74,8 +74,14 @@ class Commander:
 
     def get_setpoint(self, state, now_ms: int) -> FullSetpoint:
         """commanderGetSetpoint: a copy of the stored setpoint; remembers the state for relax_priority."""
-        self._last_state = _copy_state(state)
-        return self._setpoint.copy()
+        return self.peek_setpoint(state).copy()
+
+    def peek_setpoint(self, state) -> FullSetpoint:
+        """get_setpoint without the copy, for the stabilizer's tick: the stored object, which set_setpoint
+        replaces but never changes, so the caller must copy it before changing it."""
+        p, v, a = state.position, state.velocity, state.attitude
+        self._last_state = (p.x, p.y, p.z, v.x, v.y, v.z, a.roll, a.pitch, a.yaw)
+        return self._setpoint
 
     def inactivity_ms(self, now_ms: int) -> int:
         """The stored setpoint's age (what the supervisor's watchdog compares)."""
@@ -117,15 +123,15 @@ class _StateCopy:
     __slots__ = ("position", "velocity", "attitude")
 
 
-def _copy_state(state):
+def _state_from_values(values: tuple) -> _StateCopy:
+    px, py, pz, vx, vy, vz, roll, pitch, yaw = values
     out = _StateCopy()
-    p, v, a = state.position, state.velocity, state.attitude
-    out.position = Vector3(p.x)
-    out.position.y, out.position.z = p.y, p.z
-    out.velocity = Vector3(v.x)
-    out.velocity.y, out.velocity.z = v.y, v.z
-    out.attitude = Attitude(a.roll)
-    out.attitude.pitch, out.attitude.yaw = a.pitch, a.yaw
+    out.position = Vector3(px)
+    out.position.y, out.position.z = py, pz
+    out.velocity = Vector3(vx)
+    out.velocity.y, out.velocity.z = vy, vz
+    out.attitude = Attitude(roll)
+    out.attitude.pitch, out.attitude.yaw = pitch, yaw
     return out
 
 

@@ -250,14 +250,16 @@ class Stabilizer:
         hl.block(not allowed)
         if (allowed or not fw2026) and hl.get_setpoint(self._hl_setpoint, state, step, now_us=now_ms * 1000):
             cmd.set_setpoint(self._hl_setpoint, COMMANDER_PRIORITY_HIGHLEVEL, now_ms)
-        setpoint = cmd.get_setpoint(state, now_ms)
+        setpoint = cmd.peek_setpoint(state)  # not copied: nothing below changes it unless overridden
         if fw2026 and not allowed:
             setpoint = FullSetpoint(self.profile.num)  # fresh commander state, no flight setpoint
         acc = (self.acc_x, self.acc_y, self.acc_z)
         # 2026.08's 25 Hz update reads crtpCommanderHighLevelIsTrajectoryFinished for its info bits
         finished = fw2026 and step % 40 == 0 and hl.planner.plan_is_finished(hl._t(now_ms * 1000))
         sup.update(acc, setpoint, self._m, step, now_ms, hl.state, finished)
-        sup.override_setpoint(setpoint)
+        if not sup.passes_setpoint():
+            setpoint = setpoint.copy()
+            sup.override_setpoint(setpoint)
         self._setpoint = setpoint
         self._controller.controller_pid(self._control, setpoint, sensors, state, step)
         run = sup.are_motors_allowed_to_run() if fw2026 else allowed

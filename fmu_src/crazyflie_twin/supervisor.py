@@ -240,13 +240,17 @@ class Supervisor:
                 bits |= 0x0400
         self.info_bitfield = bits
 
+    def passes_setpoint(self) -> bool:
+        """True in the states whose override leaves the setpoint as it is."""
+        name = self.state_name
+        return name in ("ReadyToFly", "Flying") or (self.fw2026 and name in ("Arming", "Landed"))
+
     def override_setpoint(self, sp: FullSetpoint) -> None:
         """supervisorOverrideSetpoint: unchanged while able to fly, levelled out in WarningLevelOut, the
         null setpoint in every other state."""
-        name = self.state_name
-        if name in ("ReadyToFly", "Flying") or (self.fw2026 and name in ("Arming", "Landed")):
+        if self.passes_setpoint():
             return
-        if name == "WarningLevelOut":
+        if self.state_name == "WarningLevelOut":
             sp.mode = sp.mode._replace(
                 x=MODE_DISABLE, y=MODE_DISABLE, roll=MODE_ABS, pitch=MODE_ABS, yaw=MODE_VELOCITY
             )
