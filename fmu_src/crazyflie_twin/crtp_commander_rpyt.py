@@ -37,7 +37,8 @@ class RpytDecoder:
         self.pos_set = False
         self.thrust_locked = True
         self.mode_set = False
-        # set when alt-hold starts: the firmware resets the position PIDs and filters at that moment
+        # set when alt-hold starts: the firmware resets the position PIDs (to 0) and filters at that moment;
+        # the stabilizer does it before its next controller call
         self.position_reset_requested = False
 
     def decode(self, sp: FullSetpoint, roll, pitch, yaw, thrust: int, priority_disabled: bool) -> None:

@@ -261,6 +261,12 @@ class Stabilizer:
             setpoint = setpoint.copy()
             sup.override_setpoint(setpoint)
         self._setpoint = setpoint
+        rpyt = cmd.rpyt_decoder
+        if rpyt.position_reset_requested:  # alt-hold's first packet resets the position PIDs and filters
+            rpyt.position_reset_requested = False
+            zero = self._controller.zero
+            self._controller.position.position_controller_reset_all_pid(zero, zero, zero)
+            self._controller.position.position_controller_reset_all_filters()
         self._controller.controller_pid(self._control, setpoint, sensors, state, step)
         run = sup.are_motors_allowed_to_run() if fw2026 else allowed
         if run:

@@ -213,3 +213,22 @@ def test_manual_rate_mode_2026() -> None:
     stab.tick()
     assert stab.rate_sp_roll == 30.0 and stab.rate_sp_pitch == -20.0
     assert stab.cmd_thrust == 25000.0
+
+
+@pytest.mark.parametrize("release", RELEASES)
+def test_rpyt_alt_hold_resets_the_position_pids_once(release: str) -> None:
+    """flightmode.althold: the first RPYT packet resets the position PIDs (crtp_commander_rpyt.c); thrust
+    32767 + 3277 counts asks vz = 3277 / 32767 m/s, so the vz integral restarts from that error alone."""
+    stab = _ready(release)
+    cmd = stab.commander
+    _send(stab, cmd.rpyt(0.0, 0.0, 0.0, 0))
+    _send(stab, generic.velocity_world(0.0, 0.0, 0.3, 0.0))  # wind the vz integrator up first
+    for _ in range(50):
+        stab.tick()
+    assert stab._controller.position.pid_vz.integ != 0
+    cmd.rpyt_decoder.alt_hold = True
+    _send(stab, cmd.rpyt(0.0, 0.0, 0.0, 32767 + 3277))
+    _run_to_position_tick(stab)
+    vz = (32767 + 3277 - 32767) / 32767
+    assert stab._controller.position.pid_vz.integ == pytest.approx(vz * DT, rel=1e-5)
+    assert not cmd.rpyt_decoder.position_reset_requested
