@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
+from harness.fmu_loader import LOADER_SRC, install_loader
 from harness.pythonfmu_export import patch_fmu
 from harness.resources import fmu_sources_dir, model_package_dir
 
@@ -52,7 +53,7 @@ class FmuSource:
         return model_package_dir(self.package)
 
     def sources(self) -> list[Path]:
-        files = [self.script_path, Path(__file__).resolve(), GLUE]
+        files = [self.script_path, Path(__file__).resolve(), GLUE, LOADER_SRC]
         files += [p for p in self.package_path.rglob("*") if p.is_file() and "__pycache__" not in p.parts]
         return files
 
@@ -263,6 +264,8 @@ def build_fmu(source: FmuSource, dest: Path = DIST, fitted: FittedPlant | None =
             canSerializeFMUstate=True,
         )
         rewrite_model_description(Path(built), units, source.name)
+        # The project's loader as the FMU's binary: no environment needed in hosts that are not Python.
+        install_loader(Path(built), source.name)
         target = dest / f"{source.name}.fmu"
         target.write_bytes(Path(built).read_bytes())
     return target

@@ -35,6 +35,8 @@ SYMBOL = "_ZN12_GLOBAL__N_115onLibraryUnloadEv"
 ORIGINAL_CODE = bytes.fromhex("f30f1efae937dcffff")
 FIXED_CODE = bytes.fromhex("f30f1efac30f1f4000")
 LIBRARY_GLOB = "binaries/linux64/*.so"
+# The wrapper's name in an FMU that has the project's loader as its binary (harness.fmu_loader).
+WRAPPER_NAME = "pythonfmu-export.so"
 
 _SHT_SYMTAB = 2
 
@@ -89,6 +91,9 @@ def patch_fmu(fmu_path: Path) -> None:
     with zipfile.ZipFile(fmu_path) as src:
         items = src.infolist()
         libraries = [i.filename for i in items if Path(i.filename).match(LIBRARY_GLOB)]
+        # Beside the project's loader, only the wrapper is pythonfmu's.
+        wrappers = [name for name in libraries if Path(name).name == WRAPPER_NAME]
+        libraries = wrappers or libraries
         if not libraries:
             raise ExportLibraryError(f"{fmu_path}: no {LIBRARY_GLOB} in the FMU")
         contents = {i.filename: src.read(i.filename) for i in items}

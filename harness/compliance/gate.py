@@ -9,7 +9,8 @@ Groups of checks, each in its own module:
 - libcosim, ssp, swap (harness.compliance.system): the closed loop in libcosim against our fmpy master,
   dist/CrazyflieSystem.ssp in fmpy.ssp and libcosim, the C fixture plant, its renamed variant, and a
   controller missing an input;
-- host (harness.compliance.host): both FMUs in a C importer with the LD_PRELOAD recipe of docs/FMI_USAGE.md.
+- host (harness.compliance.host): both FMUs, and the SSP's closed loop, in C importers started with an
+  empty environment (env -i).
 
 Exit status 0 when every check passes, 1 when one fails, 2 when the gate cannot run (message says why).
 A Markdown report with every check and its evidence goes to results/compliance/report.md.
@@ -142,7 +143,7 @@ def run_checks(
         elif group == "host":
             from harness.compliance.host import host_checks
 
-            add(group, host_checks([plant, controller]))
+            add(group, host_checks([plant, controller], ssp))
         figures.setdefault("seconds", {})[group] = round(time.perf_counter() - t0, 1)
     return results, figures
 

@@ -21,6 +21,7 @@ from harness.compliance.host import _compile, host_environment, libpython
 from harness.pythonfmu_export import (
     FIXED_SHA256,
     SYMBOL,
+    WRAPPER_NAME,
     ExportLibraryError,
     fixed_library,
     patch_fmu,
@@ -108,7 +109,8 @@ def test_patch_fmu_refuses_a_foreign_library_and_leaves_the_fmu_as_it_was(tmp_pa
 
 
 def _extracted(fmu: Path, library: bytes, dest: Path):
-    """The FMU unzipped into dest with `library` as its binary; returns (dir, model description)."""
+    """The FMU unzipped into dest with `library` (a wrapper) as its binary in place of the project's loader,
+    to be run with the documented environment; returns (dir, model description)."""
     md = read_model_description(str(fmu), validate=False)
     folder = Path(extract(str(fmu), unzipdir=str(dest)))
     (folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so").write_bytes(library)
@@ -164,5 +166,23 @@ def test_the_built_fmus_carry_the_fixed_library(built_fmus):
 
     for fmu in built_fmus.values():
         with zipfile.ZipFile(fmu) as z:
+            # the wrapper sits beside the project's loader, which is the FMU's binary (harness.fmu_loader)
             libs = [n for n in z.namelist() if n.startswith("binaries/linux64/")]
-            assert [hashlib.sha256(z.read(n)).hexdigest() for n in libs] == [FIXED_SHA256]
+            assert sorted(libs) == sorted([f"binaries/linux64/{n}" for n in (WRAPPER_NAME, f"{fmu.stem}.so")])
+            assert hashlib.sha256(z.read(f"binaries/linux64/{WRAPPER_NAME}")).hexdigest() == FIXED_SHA256
+
+
+@pytest.mark.slow
+@needs_valgrind
+def test_valgrind_finds_no_error_in_the_controller_as_shipped_under_env_i(built_fmus, tmp_path):
+    # The FMU as built: the loader starts Python, so the wrapper's own teardown never runs at exit.
+    from harness.compliance.host import run_empty_env, single_command
+
+    exe = _compile(tmp_path)
+    md = read_model_description(str(built_fmus["CrazyflieController"]), validate=False)
+    folder = extract(str(built_fmus["CrazyflieController"]), unzipdir=str(tmp_path / "fmu"))
+    log = tmp_path / "valgrind.txt"
+    options = ["valgrind", "--error-exitcode=99", f"--suppressions={SUPPRESSIONS}", f"--log-file={log}"]
+    run = run_empty_env([shutil.which("valgrind"), *options[1:], *single_command(exe, folder, md, 10)])
+    assert (run.returncode, run.stdout.splitlines()[-1:]) == (0, ["ok"]), run.stdout
+    assert " 0 errors from 0 contexts" in log.read_text(), log.read_text()
