@@ -16,6 +16,7 @@ from xml.etree import ElementTree as ET
 from fmpy.validation import validate_fmu
 
 from harness.compliance.result import CheckResult
+from harness.compliance.units import check_unit_meaning
 
 PYTHONFMU_RUNTIME = "pythonfmu"
 TICK_S = 1e-3  # the firmware's stabilizer period; docs/ARCHITECTURE.md "Time"
@@ -176,6 +177,7 @@ def static_checks(fmus: list[Path]) -> list[CheckResult]:
         for check in (
             check_validator,
             check_units,
+            check_unit_meaning,
             check_dependencies,
             check_variability,
             check_default_experiment,
