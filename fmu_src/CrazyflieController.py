@@ -29,6 +29,11 @@ class CrazyflieController(glue.Slave):
     MODEL_PACKAGE = "crazyflie_twin"
     SELECTORS = ("release", "propellers")
     UNITS: dict[str, str] = glue.units_of(SIGNALS, PARAM_UNITS)
+    # uint16 values (the firmware's motor ratios and its uint16 parameters); FMI 3.0 declares the range
+    RANGES: dict[str, tuple[int, int]] = {
+        **{name: (0, 65535) for name in ("m1", "m2", "m3", "m4")},
+        **{name: (0, 65535) for name, spec in PARAMETERS.items() if spec.is_uint16},
+    }
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)

@@ -23,6 +23,8 @@ class CrazyfliePlant(glue.Slave):
     MODEL_PACKAGE = "crazyflie_plant"
     SELECTORS = ("preset",)
     UNITS: dict[str, str] = glue.units_of(SIGNALS, PARAM_UNITS)
+    # the PWM inputs are the firmware's uint16 motor ratios (io.py: counts 0..65535); FMI 3.0 declares them
+    RANGES: dict[str, tuple[int, int]] = {name: (0, 65535) for name in ("m1", "m2", "m3", "m4")}
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)

@@ -26,12 +26,40 @@ import struct
 import sys
 from collections.abc import Callable, Iterable
 from operator import attrgetter
+from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
-from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Status
+
+# The edition is the runtime shipped beside this file: an FMI 3.0 FMU carries pythonfmu3 in resources/, an FMI
+# 2.0 FMU pythonfmu (the builders copy theirs next to the script; harness/build.py). The tables keep the FMI
+# 2.0 type names (Real, Integer); in FMI 3.0 they are Float64 and Int32.
+FMI3 = (Path(__file__).resolve().parent / "pythonfmu3").is_dir()
+if FMI3:
+    from pythonfmu3 import Boolean, DefaultExperiment, Fmi3Slave, String
+    from pythonfmu3 import Float64 as Real
+    from pythonfmu3 import Fmi3Causality as Fmi2Causality
+    from pythonfmu3 import Fmi3Initial as Fmi2Initial
+    from pythonfmu3 import Fmi3Status as Fmi2Status
+    from pythonfmu3 import Fmi3Variability as Fmi2Variability
+    from pythonfmu3 import Int32 as Integer
+
+    _Base: type = Fmi3Slave
+else:
+    from pythonfmu import (
+        Boolean,
+        Fmi2Causality,
+        Fmi2Initial,
+        Fmi2Slave,
+        Fmi2Variability,
+        Integer,
+        Real,
+        String,
+    )
+    from pythonfmu.default_experiment import DefaultExperiment
+    from pythonfmu.enums import Fmi2Status
+
+    _Base = Fmi2Slave
 
 KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
@@ -59,15 +87,38 @@ def units_of(signals: Iterable[tuple], *more: dict[str, str]) -> dict[str, str]:
     return units
 
 
-class Slave(Fmi2Slave):
+class Slave(_Base):
     """Base of the project's adapters. Subclasses set ``DESCRIPTION`` and implement the hooks."""
 
     DESCRIPTION = ""
     MODEL_PACKAGE = ""  # whose classes a restored FMU state may contain (state format below)
     SELECTORS: tuple[str, ...] = ()  # String parameters (attributes of the same name) that choose defaults
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        # FMI 3.0 requires exactly one independent variable. It is registered after the adapter's own
+        # variables, so that theirs keep the value references of the 2.0 edition.
+        super().__init_subclass__(**kwargs)
+        init = cls.__dict__.get("__init__")
+        if FMI3 and init is not None:
+
+            def __init__(self, *args: Any, _init=init, _cls=cls, **kw: Any) -> None:
+                _init(self, *args, **kw)
+                if type(self) is _cls:
+                    self.register_variable(
+                        Real(
+                            "time",
+                            causality=Fmi2Causality.independent,
+                            variability=Fmi2Variability.continuous,
+                            description="simulation time",
+                            getter=lambda: self._time,
+                        )
+                    )
+
+            cls.__init__ = __init__
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
+        self._time = 0.0  # the communication point reached (FMI 3.0's independent variable "time")
         self.author = "crazyflie-fmi-twin contributors"
         self.license = "GPL-3.0-or-later"
         self.description = self.DESCRIPTION
@@ -197,6 +248,10 @@ class Slave(Fmi2Slave):
     def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
         self._set(vrs, values, Boolean, bool)
 
+    # pythonfmu3's names of the same calls (FMI 3.0 getFloat64, getInt32, ...)
+    get_float64, get_int32 = get_real, get_integer
+    set_float64, set_int32 = set_real, set_integer
+
     def add_parameters(self, kinds: dict[str, str], docs: dict[str, str], variability: str) -> None:
         """Register parameters (name -> FMI type), read through _effective and written through _set_param,
         and after them the String parameter ``overrides`` that can set any of them and the SELECTORS."""
@@ -307,6 +362,7 @@ class Slave(Fmi2Slave):
             if not (math.isfinite(current_time) and math.isfinite(step_size)):
                 raise ValueError(f"non-finite communication point t={current_time!r}, h={step_size!r}")
             self.step(current_time, step_size)
+            self._time = current_time + step_size
         except Exception as err:  # noqa: BLE001 - an escaping exception would kill the instance (fmi2Fatal)
             self.log(f"{name}: step at t={current_time!r} refused: {err}", Fmi2Status.error)
             return False

@@ -42,7 +42,16 @@ def _cmd_build(args: argparse.Namespace) -> int:
     from harness.build import build_all
 
     fitted = _params_file(args.params)
-    for path in build_all(dest=args.out, fitted=(fitted["preset"], fitted["values"]) if fitted else None):
+    plant = (fitted["preset"], fitted["values"]) if fitted else None
+    if args.fmi == "3":
+        from pathlib import Path
+
+        from harness.build_fmi3 import build_all3
+
+        built = build_all3(Path(args.out) / "fmi3", fitted=plant)
+    else:
+        built = build_all(dest=args.out, fitted=plant)
+    for path in built:
         print(path)
     return 0
 
@@ -225,6 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", "--dest", default="dist", help="output directory (default: dist under the working directory)"
     )
     p.add_argument("--params", help="params.json (cfsim identify): the plant FMU's default values")
+    p.add_argument(
+        "--fmi", choices=("2", "3"), default="2", help="FMI version: 2 (default), or 3 (into <out>/fmi3/)"
+    )
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("run", help="fly a setpoint CSV or flight log (default: the built-in scenario)")

@@ -18,6 +18,15 @@ def built_fmus() -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
+def built_fmus3() -> dict[str, Path]:
+    """The FMI 3.0 editions, dist/fmi3/CrazyfliePlant.fmu and CrazyflieController.fmu, rebuilt when stale."""
+    from harness.build import DIST
+    from harness.build_fmi3 import ensure_built3
+
+    return ensure_built3(DIST / "fmi3")
+
+
+@pytest.fixture(scope="session")
 def plant_fmu(built_fmus: dict[str, Path]) -> Path:
     return built_fmus["CrazyfliePlant"]
 

@@ -10,7 +10,9 @@ Groups of checks, each in its own module:
   dist/CrazyflieSystem.ssp in fmpy.ssp and libcosim, the C fixture plant, its renamed variant, and a
   controller missing an input;
 - host (harness.compliance.host): both FMUs, and the SSP's closed loop, in C importers started with an
-  empty environment (env -i).
+  empty environment (env -i);
+- fmi3 (harness.compliance.edition3): the FMI 3.0 editions in <dist>/fmi3/ (built there with the 2.0 FMUs
+  the gate builds): validator, units, the 2.0 interface, and the master's flight bit for bit as the 2.0 pair.
 
 Exit status 0 when every check passes, 1 when one fails, 2 when the gate cannot run (message says why).
 A Markdown report with every check and its evidence goes to results/compliance/report.md.
@@ -30,7 +32,7 @@ from harness.cosim import interrupt
 from harness.files import write_atomically
 from harness.resources import fmu_cache_dir
 
-GROUPS = ("static", "sequence", "misuse", "libcosim", "ssp", "swap", "host")
+GROUPS = ("static", "sequence", "misuse", "libcosim", "ssp", "swap", "host", "fmi3")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -89,6 +91,10 @@ def _resolve(args: argparse.Namespace) -> tuple[Path, Path, Path]:
         from harness.build import ensure_built
 
         built = ensure_built(dist)
+        if "fmi3" in (args.only or GROUPS):
+            from harness.build_fmi3 import ensure_built3
+
+            ensure_built3(dist / "fmi3")
         plant = (args.plant or built["CrazyfliePlant"]).resolve()
         controller = (args.controller or built["CrazyflieController"]).resolve()
     for fmu in (plant, controller):
@@ -144,6 +150,10 @@ def run_checks(
             from harness.compliance.host import host_checks
 
             add(group, host_checks([plant, controller], ssp))
+        elif group == "fmi3":
+            from harness.compliance.edition3 import fmi3_checks
+
+            add(group, fmi3_checks(plant, controller, plant.parent / "fmi3"))
         figures.setdefault("seconds", {})[group] = round(time.perf_counter() - t0, 1)
     return results, figures
 

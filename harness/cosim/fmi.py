@@ -1,4 +1,4 @@
-"""The FMI backend of the loop: two FMI 2.0 co-simulation FMUs (plant, controller) through fmpy.
+"""The FMI backend of the loop: two FMI 2.0 or 3.0 co-simulation FMUs (plant, controller) through fmpy.
 
 The tick schedule is harness.cosim.loop's; this module loads and checks the FMUs, moves the loop's values
 between them and turns FMI error statuses into a clean stop.
@@ -150,6 +150,8 @@ def with_overrides(info: FmuInfo, params: dict[str, Any]) -> dict[str, Any]:
 
 class _Slave:
     """One instantiated FMU with cached raw FMI functions and a tail of its log messages."""
+
+    ctype: dict[str, Any] = {}  # the value buffers' ctypes per FMI type (set below, after _CTYPE)
 
     def __init__(self, info: FmuInfo, instance_name: str) -> None:
         self.info = info
@@ -309,6 +311,16 @@ class _Transfer:
 
 
 _CTYPE = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
+_Slave.ctype = _CTYPE
+
+
+def _slave(info: FmuInfo, instance_name: str) -> Any:
+    """An instantiated FMU of either FMI version (harness.cosim.fmi3 for 3.0), with the same calls."""
+    if info.fmi_version == "3.0":
+        from harness.cosim.fmi3 import Slave3
+
+        return Slave3(info, instance_name, next(_instance_count), FmuStopError)
+    return _Slave(info, instance_name)
 
 
 def _transfers(
@@ -324,8 +336,9 @@ def _transfers(
         n = len(items)
         src_vr = (ctypes.c_uint * n)(*[s.vr for s, _ in items])
         dst_vr = (ctypes.c_uint * n)(*[d.vr for _, d in items])
-        src_buf = (_CTYPE[st] * n)()
-        dst_buf = src_buf if st == dt else (_CTYPE[dt] * n)()
+        src_buf = (src.ctype[st] * n)()
+        same = st == dt and src.ctype[st] is dst.ctype[dt]
+        dst_buf = src_buf if same else (dst.ctype[dt] * n)()
         transfer = _Transfer(src, dst, st, dt, src_vr, dst_vr, src_buf, dst_buf, n)
         for i, (s, _) in enumerate(items):
             where[s.name] = (transfer, i)
@@ -433,12 +446,12 @@ class Master:
             "start_ms": start_ms,
         }
         wall0 = time.perf_counter()
-        slaves: list[_Slave] = []
+        slaves: list[Any] = []
         status, message, t_ms = "ok", "", 0
         try:
-            plant = _Slave(self.plant_info, "plant")
+            plant = _slave(self.plant_info, "plant")
             slaves.append(plant)
-            ctrl = _Slave(self.ctrl_info, "controller")
+            ctrl = _slave(self.ctrl_info, "controller")
             slaves.append(ctrl)
             stop_time = (duration_ms + max(self.ctrl_step_ms, self.plant_step_ms)) / 1000.0
             plant.setup(self.plant_params, stop_time, start_ms / 1000.0)
@@ -482,11 +495,11 @@ class FmiBackend:
 
         # Setpoint inputs: one Boolean and four Reals, set only when the held value changes.
         self.sp_bool_vr = (ctypes.c_uint * 1)(cv[cn["sp_active"]].vr)
-        self.sp_bool = (ctypes.c_int * 1)()
+        self.sp_bool = (ctrl.ctype["Boolean"] * 1)()
         sp_real_vars = [cv[cn[s]] for s in SETPOINT_REALS]
         sp_real_type = sp_real_vars[0].type
         self.sp_real_vr = (ctypes.c_uint * 4)(*[v.vr for v in sp_real_vars])
-        self.sp_real = (_CTYPE[sp_real_type] * 4)()
+        self.sp_real = (ctrl.ctype[sp_real_type] * 4)()
         self.set_bool, self.set_real = ctrl.set["Boolean"], ctrl.set[sp_real_type]
         self.held = HeldSetpoint()
 
@@ -510,7 +523,7 @@ class FmiBackend:
             slave = plant if source == "plant" else ctrl
             n = len(items)
             vr = (ctypes.c_uint * n)(*[v.vr for _, v in items])
-            buf = (_CTYPE[vtype] * n)()
+            buf = (slave.ctype[vtype] * n)()
             self.extra_reads.append((slave, slave.get[vtype], vtype, vr, buf, n))
             for i, (k, _) in enumerate(items):
                 self.getters[k] = lambda b=buf, i=i: float(b[i])

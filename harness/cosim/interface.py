@@ -101,6 +101,7 @@ class FmuInfo:
     guid: str
     model_identifier: str
     variables: dict[str, Variable]
+    fmi_version: str = "2.0"
 
     def var(self, name: str) -> Variable:
         try:
@@ -120,8 +121,10 @@ def read_fmu_info(path: str | Path, role: str) -> FmuInfo:
         raise InterfaceError(
             f"{role} FMU {path.name}: cannot read its modelDescription.xml ({exc})"
         ) from None
-    if md.fmiVersion != "2.0":
-        raise InterfaceError(f"{role} FMU {path.name}: FMI version {md.fmiVersion}, the master needs 2.0")
+    if md.fmiVersion not in ("2.0", "3.0"):
+        raise InterfaceError(
+            f"{role} FMU {path.name}: FMI version {md.fmiVersion}, the master needs 2.0 or 3.0"
+        )
     if md.coSimulation is None:
         raise InterfaceError(
             f"{role} FMU {path.name}: not a co-simulation FMU (model exchange only); "
@@ -132,10 +135,17 @@ def read_fmu_info(path: str | Path, role: str) -> FmuInfo:
         unit = sv.unit
         if unit is None and sv.declaredType is not None:
             unit = getattr(sv.declaredType, "unit", None)
+        # FMI 3.0's Float64 and Int32 are the contract's Real and Integer (the editions share io.py)
+        kind = _FMI3_TYPES.get(sv.type, sv.type) if md.fmiVersion == "3.0" else sv.type
         variables[sv.name] = Variable(
-            sv.name, sv.valueReference, sv.type, sv.causality, sv.variability, unit, sv.start, sv.description
+            sv.name, sv.valueReference, kind, sv.causality, sv.variability, unit, sv.start, sv.description
         )
-    return FmuInfo(role, path, md.modelName, md.guid, md.coSimulation.modelIdentifier, variables)
+    return FmuInfo(
+        role, path, md.modelName, md.guid, md.coSimulation.modelIdentifier, variables, md.fmiVersion
+    )
+
+
+_FMI3_TYPES = {"Float64": "Real", "Int32": "Integer"}
 
 
 def check_interface(info: FmuInfo, rename: dict[str, str] | None = None) -> dict[str, str]:
