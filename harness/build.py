@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
-from harness.fmu_loader import LOADER_SRC, install_loader
+from harness.fmu_loader import LOADER_SRC, PYTHON_START_SRC, install_loader
 from harness.pythonfmu_export import patch_fmu
 from harness.resources import fmu_sources_dir, model_package_dir
 
@@ -53,7 +53,7 @@ class FmuSource:
         return model_package_dir(self.package)
 
     def sources(self) -> list[Path]:
-        files = [self.script_path, Path(__file__).resolve(), GLUE, LOADER_SRC]
+        files = [self.script_path, Path(__file__).resolve(), GLUE, LOADER_SRC, PYTHON_START_SRC]
         files += [p for p in self.package_path.rglob("*") if p.is_file() and "__pycache__" not in p.parts]
         return files
 

@@ -11,7 +11,8 @@ Int32, Boolean, String). What differs is staged here:
 - the modelDescription gets what pythonfmu3 leaves out, as for 2.0: units and UnitDefinitions, empty output
   dependencies, and min/max on the Int32 variables that hold uint16 values (the adapter's RANGES).
 
-The binary is pythonfmu3's wrapper as pythonfmu3 ships it (no project loader in this edition).
+The binary is the project's FMI 3.0 loader (harness/fmu_loader_src/fmi3_loader.c, harness.fmu_loader), with
+pythonfmu3's wrapper beside it as binaries/x86_64-linux/pythonfmu3-export.so.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from harness.build import (
     adapter_units,
     stage,
 )
+from harness.fmu_loader import LOADER3_SRC, PYTHON_START_SRC, install_loader
 
 EDITION = "fmi3"
 
@@ -178,6 +180,8 @@ def build_fmu3(source: FmuSource, dest: Path, fitted: FittedPlant | None = None)
             )
         )
         _rewrite(built, lambda xml: fix_model_description3(xml, units, ranges, source.name))
+        # the project's FMI 3.0 loader as the binary, as in the 2.0 edition: no environment needed
+        install_loader(built, source.name, fmi=3)
         target = dest / f"{source.name}.fmu"
         target.write_bytes(built.read_bytes())
     return target
@@ -215,7 +219,8 @@ def ensure_built3(dest: Path | str) -> dict[str, Path]:
     for source in FMUS:
         fmu = dest / f"{source.name}.fmu"
         if not fmu.exists() or any(
-            p.stat().st_mtime > fmu.stat().st_mtime for p in [*source.sources(), Path(__file__).resolve()]
+            p.stat().st_mtime > fmu.stat().st_mtime
+            for p in [*source.sources(), Path(__file__).resolve(), LOADER3_SRC, PYTHON_START_SRC]
         ):
             print(f"building {fmu} ...", file=sys.stderr)
             build_fmu3(source, dest)

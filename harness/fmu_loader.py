@@ -17,13 +17,21 @@ import sys
 import sysconfig
 import tempfile
 import zipfile
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 
 import fmpy
 
 from harness.pythonfmu_export import WRAPPER_NAME, fixed_library
 
-LOADER_SRC = Path(__file__).resolve().parent / "fmu_loader_src" / "fmi2_loader.c"
+SOURCES = Path(__file__).resolve().parent / "fmu_loader_src"
+LOADER_SRC = SOURCES / "fmi2_loader.c"
+LOADER3_SRC = SOURCES / "fmi3_loader.c"
+PYTHON_START_SRC = SOURCES / "python_start.c"
+# FMI version -> (binaries folder, the name the wrapper is shipped under, the loader's own source)
+EDITIONS = {
+    2: ("binaries/linux64", WRAPPER_NAME, LOADER_SRC),
+    3: ("binaries/x86_64-linux", "pythonfmu3-export.so", LOADER3_SRC),
+}
 CONFIG_NAME = "cfsim_python.txt"
 OVERRIDE_VAR = "CFSIM_LIBPYTHON"
 # The oldest CPython the models run on (pyproject.toml's requires-python).
@@ -45,11 +53,12 @@ def compiler() -> str:
     return found
 
 
-def compile_loader(dest: Path) -> Path:
+def compile_loader(dest: Path, fmi: int = 2) -> Path:
     """Compile the loader into the shared library dest (it links libc only; Python is opened at run time)."""
-    headers = Path(fmpy.__file__).parent / "c-code"  # the FMI 2.0 headers fmpy ships
+    headers = Path(fmpy.__file__).parent / "c-code"  # the FMI 2.0 and 3.0 headers fmpy ships
     cmd = [compiler(), "-shared", "-fPIC", "-O2", "-std=c99", "-D_GNU_SOURCE", "-Wall", "-Wextra", "-Werror"]
-    cmd += ["-fvisibility=hidden", "-I", str(headers), str(LOADER_SRC), "-o", str(dest)]
+    cmd += ["-fvisibility=hidden", "-I", str(headers), "-I", str(SOURCES)]
+    cmd += [str(EDITIONS[fmi][2]), str(PYTHON_START_SRC), "-o", str(dest)]
     cmd += ["-ldl", "-lpthread", "-Wl,--no-undefined"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -97,12 +106,14 @@ def config_text() -> str:
     return "\n".join(lines) + "\n"
 
 
-def install_loader(fmu_path: Path, model_identifier: str) -> None:
-    """Give the FMU the loader: the (fixed) wrapper moves to binaries/linux64/pythonfmu-export.so, the
-    compiled loader takes its name, and resources/cfsim_python.txt records this interpreter. In place."""
+def install_loader(fmu_path: Path, model_identifier: str, fmi: int = 2) -> None:
+    """Give the FMU the loader: the wrapper moves to binaries/<platform>/pythonfmu-export.so (FMI 2.0: with
+    the exit fix) or pythonfmu3-export.so (FMI 3.0), the compiled loader takes its name, and
+    resources/cfsim_python.txt records this interpreter. In place."""
     fmu_path = Path(fmu_path)
-    binary = f"binaries/linux64/{model_identifier}.so"
-    wrapper = str(PurePosixPath(binary).parent / WRAPPER_NAME)
+    folder, wrapper_name, _ = EDITIONS[fmi]
+    binary = f"{folder}/{model_identifier}.so"
+    wrapper = f"{folder}/{wrapper_name}"
     with zipfile.ZipFile(fmu_path) as src:
         items = src.infolist()
         contents = {i.filename: src.read(i.filename) for i in items}
@@ -110,10 +121,11 @@ def install_loader(fmu_path: Path, model_identifier: str) -> None:
     original = wrapper if wrapper in contents else binary
     if original not in contents:
         raise LoaderBuildError(f"{fmu_path}: no {binary} (pythonfmu's wrapper) in the FMU")
-    # The wrapper must be pythonfmu 0.7.0's with the exit fix: refused otherwise (harness.pythonfmu_export).
-    wrapped = fixed_library(contents[original])
+    # FMI 2.0: the wrapper must be pythonfmu 0.7.0's with the exit fix, refused otherwise
+    # (harness.pythonfmu_export). pythonfmu3's is shipped as it is: under the loader no wrapper ends Python.
+    wrapped = fixed_library(contents[original]) if fmi == 2 else contents[original]
     with tempfile.TemporaryDirectory(prefix="cfsim_loader_") as tmp:
-        loader = compile_loader(Path(tmp) / f"{model_identifier}.so").read_bytes()
+        loader = compile_loader(Path(tmp) / f"{model_identifier}.so", fmi).read_bytes()
     fd, tmp_fmu = tempfile.mkstemp(prefix=f".{fmu_path.name}.", dir=fmu_path.parent)
     try:
         with os.fdopen(fd, "wb") as out, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:

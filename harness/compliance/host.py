@@ -35,6 +35,7 @@ from harness.resources import fixture_source
 
 HOST_SRC = fixture_source("c_host") / "fmi2_host.c"
 LOOP_SRC = fixture_source("c_host") / "fmi2_loop.c"
+LOOP3_SRC = fixture_source("c_host") / "fmi3_loop.c"
 STEPS = 1000
 LOOP_STEPS = 10_000  # 10 s of 1 ms ticks
 HOST_TIMEOUT_S = 120.0
@@ -118,17 +119,20 @@ class LoopRun:
 
 
 class LoopHost:
-    """fmi2_loop compiled, and the two FMUs of an SSP extracted, for repeated closed-loop runs."""
+    """fmi2_loop (or fmi3_loop for FMI 3.0 FMUs) compiled, and two FMUs extracted, for closed-loop runs."""
 
-    def __init__(self, ssp: Path, workdir: Path) -> None:
-        from harness.cosim.ssp import read_system_ssp
-
-        self.exe = compile_host(workdir, LOOP_SRC)
-        plant, ctrl, connections = read_system_ssp(ssp, extract_to=workdir / "ssp")
-        mds = {"plant": read_model_description(str(plant)), "controller": read_model_description(str(ctrl))}
+    def __init__(self, plant: Path, controller: Path, connections: list, workdir: Path) -> None:
+        mds = {
+            "plant": read_model_description(str(plant)),
+            "controller": read_model_description(str(controller)),
+        }
+        version = mds["plant"].fmiVersion
+        if mds["controller"].fmiVersion != version or version not in ("2.0", "3.0"):
+            raise ValueError("the C loop host flies two FMI 2.0 or two FMI 3.0 FMUs")
+        self.exe = compile_host(workdir, LOOP_SRC if version == "2.0" else LOOP3_SRC)
         dirs = {
             role: extract(str(fmu), unzipdir=str(workdir / role))
-            for role, fmu in (("plant", plant), ("controller", ctrl))
+            for role, fmu in (("plant", plant), ("controller", controller))
         }
         vrs = {role: {v.name: v for v in md.modelVariables} for role, md in mds.items()}
         real, integer = [], []
@@ -136,9 +140,10 @@ class LoopHost:
             src = vrs[c.start_element][c.start_connector]
             dst = vrs[c.end_element][c.end_connector]
             pair = f"{src.valueReference}:{dst.valueReference}"
-            if (c.start_element, src.type, dst.type) == ("plant", "Real", "Real"):
+            kinds = (c.start_element, src.type, dst.type)
+            if kinds in (("plant", "Real", "Real"), ("plant", "Float64", "Float64")):
                 real.append(pair)
-            elif (c.start_element, src.type, dst.type) == ("controller", "Integer", "Integer"):
+            elif kinds in (("controller", "Integer", "Integer"), ("controller", "Int32", "Int32")):
                 integer.append(pair)
             else:
                 raise ValueError(
@@ -154,6 +159,14 @@ class LoopHost:
             ",".join(integer),
             str(z),
         ]
+
+    @classmethod
+    def from_ssp(cls, ssp: Path, workdir: Path) -> LoopHost:
+        """The SSP's two FMUs and its connections."""
+        from harness.cosim.ssp import read_system_ssp
+
+        plant, ctrl, connections = read_system_ssp(ssp, extract_to=workdir / "ssp")
+        return cls(plant, ctrl, connections, workdir)
 
     def run(self, steps: int = LOOP_STEPS, extra_env: dict[str, str] | None = None) -> LoopRun:
         proc = run_empty_env([str(self.exe), str(steps), *self.args], extra_env)
@@ -213,7 +226,7 @@ def _loop_check(ssp: Path, workdir: Path) -> CheckResult:
     name = f"{ssp.name}: the closed loop in a C host (dlopen) with an empty environment, 10 s"
     workdir.mkdir()
     try:
-        host = LoopHost(ssp, workdir)
+        host = LoopHost.from_ssp(ssp, workdir)
     except (ValueError, OSError, KeyError) as exc:
         return CheckResult(name, False, [f"cannot set the C loop host up: {exc}"])
     run = host.run()
@@ -223,40 +236,50 @@ def _loop_check(ssp: Path, workdir: Path) -> CheckResult:
     return CheckResult(name, ok, details)
 
 
+def _repeat(label: str, host: LoopHost, reference: float, runs: int) -> int:
+    failures = 0
+    for i in range(runs):
+        run = host.run()
+        ok = run.returncode == 0 and run.z == reference and abs(run.z - HOVER_Z_M) <= HOVER_TOL_M
+        failures += not ok
+        verdict = "" if ok else " FAILED"
+        print(f"{label} run {i + 1}/{runs}: exit {run.returncode}, z(10 s) = {run.z!r} m{verdict}")
+        if not ok:
+            print(run.stdout[-2000:])
+    print(
+        f"{label}: {runs - failures} of {runs} closed-loop runs under env -i exited 0 with z(10 s) equal to "
+        f"the project master's {reference!r} m"
+    )
+    return failures
+
+
 def main(argv: list[str] | None = None) -> int:
-    """`.ci/run`'s repeated check: the SSP's closed loop N times in fmi2_loop under env -i."""
+    """`.ci/run`'s repeated check: the closed loop of each edition N times in the C host under env -i."""
     parser = argparse.ArgumentParser(prog="python -m harness.compliance.host", description=main.__doc__)
-    parser.add_argument("--runs", type=int, default=20, help="closed-loop runs (default 20)")
+    parser.add_argument("--runs", type=int, default=20, help="closed-loop runs per edition (default 20)")
     parser.add_argument("--dist", type=Path, help="folder of the FMUs and their SSP (default: the cache)")
     args = parser.parse_args(argv)
     from harness.build import ensure_built
-    from harness.cosim.ssp import write_system_ssp
+    from harness.build_fmi3 import ensure_built3
+    from harness.cosim.ssp import default_connections, write_system_ssp
     from harness.resources import fmu_cache_dir
 
     dist = args.dist or fmu_cache_dir()
     built = ensure_built(dist)
+    built3 = ensure_built3(dist / "fmi3")
     plant, ctrl = built["CrazyfliePlant"], built["CrazyflieController"]
     ssp = dist / "CrazyflieSystem.ssp"
     if not ssp.is_file() or ssp.stat().st_mtime < max(plant.stat().st_mtime, ctrl.stat().st_mtime):
         write_system_ssp(plant, ctrl, ssp)
-    reference = master_z(plant, ctrl, LOOP_STEPS / 1000)
     failures = 0
     with tempfile.TemporaryDirectory(prefix="cfsim_loop_") as tmp:
-        host = LoopHost(ssp, Path(tmp))
-        for i in range(args.runs):
-            run = host.run()
-            ok = run.returncode == 0 and run.z == reference and abs(run.z - HOVER_Z_M) <= HOVER_TOL_M
-            failures += not ok
-            print(
-                f"run {i + 1}/{args.runs}: exit {run.returncode}, z(10 s) = {run.z!r} m"
-                f"{'' if ok else ' FAILED'}"
-            )
-            if not ok:
-                print(run.stdout[-2000:])
-    print(
-        f"{args.runs - failures} of {args.runs} closed-loop runs under env -i exited 0 with z(10 s) equal "
-        f"to the project master's {reference!r} m"
-    )
+        (Path(tmp) / "2").mkdir()
+        host = LoopHost.from_ssp(ssp, Path(tmp) / "2")
+        failures += _repeat("FMI 2.0 (the SSP)", host, master_z(plant, ctrl, LOOP_STEPS / 1000), args.runs)
+        plant3, ctrl3 = built3["CrazyfliePlant"], built3["CrazyflieController"]
+        (Path(tmp) / "3").mkdir()
+        host3 = LoopHost(plant3, ctrl3, default_connections(), Path(tmp) / "3")
+        failures += _repeat("FMI 3.0", host3, master_z(plant3, ctrl3, LOOP_STEPS / 1000), args.runs)
     return 1 if failures else 0
 
 

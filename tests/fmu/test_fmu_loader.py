@@ -75,7 +75,7 @@ def test_the_closed_loop_in_c_under_env_i_equals_the_master_bit_for_bit(built_fm
     plant, ctrl = built_fmus["CrazyfliePlant"], built_fmus["CrazyflieController"]
     ssp = write_system_ssp(plant, ctrl, tmp_path / "CrazyflieSystem.ssp")
     (tmp_path / "work").mkdir()
-    run = LoopHost(ssp, tmp_path / "work").run(steps=10_000)
+    run = LoopHost.from_ssp(ssp, tmp_path / "work").run(steps=10_000)
     assert run.returncode == 0, run.stdout
     # The start-value setpoint is a hover at 0.5 m; after 10 s the loop is within 2 cm of it
     assert abs(run.z - 0.5) < 0.02
@@ -134,3 +134,34 @@ def test_a_python_older_than_the_models_need_is_a_version_mismatch(built_fmus, h
     assert run.returncode != 0
     (line,) = _logged(run)
     assert "version mismatch" in line and "3.10 or newer" in line and f"{stub} is Python 3.9" in line, line
+
+
+def test_the_fmi3_pair_flies_in_c_under_env_i_bit_for_bit_as_the_master(built_fmus3, tmp_path):
+    from harness.cosim.ssp import default_connections
+
+    plant, ctrl = built_fmus3["CrazyfliePlant"], built_fmus3["CrazyflieController"]
+    with zipfile.ZipFile(plant) as z:
+        names = z.namelist()
+    assert {"binaries/x86_64-linux/CrazyfliePlant.so", "binaries/x86_64-linux/pythonfmu3-export.so"} <= set(
+        names
+    )
+    run = LoopHost(plant, ctrl, default_connections(), tmp_path).run(steps=10_000)
+    assert run.returncode == 0, run.stdout
+    assert abs(run.z - 0.5) < 0.02
+    assert run.z == master_z(plant, ctrl, 10.0)
+
+
+def test_the_fmi3_loader_says_why_through_log_message(built_fmus3, tmp_path):
+    from harness.cosim.ssp import default_connections
+
+    plant, ctrl = built_fmus3["CrazyfliePlant"], built_fmus3["CrazyflieController"]
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    (tmp_path / "w").mkdir()
+    run = LoopHost(plant, ctrl, default_connections(), tmp_path / "w").run(
+        steps=10, extra_env={"CFSIM_LIBPYTHON": str(empty)}
+    )
+    assert run.returncode != 0
+    line = _logged(run)[0]
+    assert line.startswith("log [plant] status 3: fmi3InstantiateCoSimulation: no libpython found"), line
+    assert f"{empty}/libpython3.*.so.1.0" in line
