@@ -3,7 +3,8 @@
  * `cfsim build --fmi 3` writes. It is fmi2_loader.c's idea for FMI 3.0 (read that file's comment): on the first
  * fmi3Instantiate* it finds and starts Python (python_start.c), opens pythonfmu3's wrapper, shipped beside it
  * as pythonfmu3-export.so, and from then on every FMI 3.0 call goes to the wrapper. A failure is said through
- * the host's logMessage callback before the instantiate function returns NULL.
+ * the host's logMessage callback before the instantiate function returns NULL. The model's module is imported
+ * before the wrapper is asked to, because pythonfmu3 0.3.4's wrapper crashes on a model that fails to import.
  *
  * FMI 3.0 has 75 functions. The three instantiate functions and fmi3GetVersion are written out; the other 71
  * are forwarded by a jump through a pointer that is filled from the wrapper (x86-64 only, which is the one
@@ -112,6 +113,10 @@ static int prepare(fmi3String resource_path, char *resources, size_t rsize, char
     pthread_mutex_unlock(&lock);
     if (!ok) return 0;
     loader_check_numpy(why, size);
+    if (why[0]) return 0;
+    /* pythonfmu3 0.3.4's wrapper does not survive a model that fails to import (it dereferences the NULL
+     * module: SIGSEGV in PySlaveInstance's constructor), so the import is tried here first. */
+    loader_check_model(resources, why, size);
     return why[0] == '\0';
 }
 

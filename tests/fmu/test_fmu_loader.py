@@ -165,3 +165,19 @@ def test_the_fmi3_loader_says_why_through_log_message(built_fmus3, tmp_path):
     line = _logged(run)[0]
     assert line.startswith("log [plant] status 3: fmi3InstantiateCoSimulation: no libpython found"), line
     assert f"{empty}/libpython3.*.so.1.0" in line
+
+
+def test_the_fmi3_loader_gives_the_models_import_error(built_fmus3, tmp_path):
+    from harness.cosim.ssp import default_connections
+
+    plant, ctrl = built_fmus3["CrazyfliePlant"], built_fmus3["CrazyflieController"]
+    host = LoopHost(plant, ctrl, default_connections(), tmp_path)
+    init = tmp_path / "controller" / "resources" / "crazyflie_twin_fmi3" / "__init__.py"
+    init.write_text(init.read_text() + "\nimport cfsim_no_such_module\n")
+    run = host.run(steps=10)
+    assert run.returncode != 0
+    lines = [ln for ln in _logged(run) if ln.startswith("log [controller]")]
+    assert lines and lines[-1].startswith(
+        "log [controller] status 3: fmi3InstantiateCoSimulation: importing the model"
+    )
+    assert lines[-1].endswith("ModuleNotFoundError: No module named 'cfsim_no_such_module'"), lines
