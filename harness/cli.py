@@ -308,6 +308,10 @@ def build_parser() -> argparse.ArgumentParser:
     from harness.sweep.cli import add_sweep_parser
 
     add_sweep_parser(sub)
+
+    from harness.serve.cli import add_serve_parser
+
+    add_serve_parser(sub)
     return parser
 
 
