@@ -87,6 +87,8 @@ class LogService:
             e = self.entries[ident]
             names = e.group.encode() + b"\0" + e.name.encode() + b"\0"
             self.send(crtp.LOG, TOC, struct.pack("<BHB", GET_ITEM_V2, ident, e.type_code) + names)
+        elif data[0] == GET_ITEM_V2:
+            self.console.drop("log TOC item request without its id", now_ms)
         else:
             self.console.drop(f"log TOC command {data[0]} (this firmware answers 2 and 3)", now_ms)
 

@@ -34,6 +34,9 @@ BASE_PORT = 19850  # cflib's UDP scan probes 19850..19859
 MAX_VEHICLES = 10
 HOST = "127.0.0.1"
 RESYNC_AFTER_S = 0.5  # a pacer this far behind stops trying to catch up and says so
+# datagrams handled per socket between two ticks: a flooding client cannot stall the clock (the rest wait in
+# the socket's buffer, and what overflows it is lost, as packets are lost over the radio)
+MAX_PER_POLL = 64
 
 
 class Server:
@@ -149,7 +152,7 @@ class Server:
         now = self.now_ms
         for i, sock in enumerate(self._sockets):
             endpoint = self.endpoints[i]
-            while True:
+            for _ in range(MAX_PER_POLL):
                 try:
                     data, address = sock.recvfrom(2048)
                 except (BlockingIOError, InterruptedError):

@@ -11,7 +11,8 @@ release; cflib's commander.py and high_level_commander.py for what a script send
   "legacy" decoders of 2026.08. The legacy decoders negate the yaw rate (cflib negates it before sending to a
   protocol <= 8 firmware, so the two cancel). The firmware asserts on a wrong size (a reboot); here the
   packet is dropped with a note. An unknown type zeroes the setpoint and sets it, as the firmware does: that
-  is the stop setpoint;
+  is the stop setpoint. A setpoint with a NaN or infinite field is dropped with a note (the firmware would
+  fly it, into a crash);
 - port 7 channel 1: meta commands, 0 notify-setpoint-stop (uint32 remain-valid ms);
 - port 8 channel 0: a command byte then its struct (takeoff_2 / land_2: group mask u8, height, yaw (rad),
   use-current-yaw bool, duration; stop: group mask; go_to: group mask, relative u8, x, y, z, yaw, duration;
@@ -23,6 +24,7 @@ Every packet received is also passed to the recorder's command log with its arri
 
 from __future__ import annotations
 
+import math
 import struct
 from typing import Any
 
@@ -80,7 +82,11 @@ class SetpointService:
             elif len(pk.data) != 14:
                 self.console.drop(f"RPYT setpoint of {len(pk.data)} bytes (14 expected)", now_ms)
             else:
-                self.commander.setpoint("rpyt", struct.unpack("<fffH", pk.data), now_ms)
+                values = struct.unpack("<fffH", pk.data)
+                if all(math.isfinite(v) for v in values):
+                    self.commander.setpoint("rpyt", values, now_ms)
+                else:
+                    self.console.drop("RPYT setpoint with a value that is not finite", now_ms)
         elif pk.port == crtp.COMMANDER_GENERIC:
             if pk.channel == 0:
                 self._generic(pk.data, now_ms)
@@ -114,6 +120,9 @@ class SetpointService:
             self.console.drop(f"generic setpoint '{kind}' of {len(body)} bytes ({size} expected)", now_ms)
             return
         values = list(struct.unpack_from(fmt, body)) if fmt else []
+        if not all(math.isfinite(v) for v in values):
+            self.console.drop(f"generic setpoint '{kind}' with a value that is not finite", now_ms)
+            return
         if negate is not None:
             values[negate] = -values[negate]
         self.commander.setpoint(kind, tuple(values), now_ms)
@@ -140,4 +149,8 @@ class SetpointService:
         if len(data) - 1 < size:
             self.console.drop(f"high-level '{name}' of {len(data) - 1} bytes ({size} expected)", now_ms)
             return
-        self.commander.high_level(name, struct.unpack_from(fmt, data, 1), now_ms)
+        values = struct.unpack_from(fmt, data, 1)
+        if not all(math.isfinite(v) for v in values):
+            self.console.drop(f"high-level '{name}' with a value that is not finite", now_ms)
+            return
+        self.commander.high_level(name, values, now_ms)
