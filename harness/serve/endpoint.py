@@ -7,17 +7,19 @@ The small services are here; parameters, logging and setpoints have their own mo
   them. The UDP link has no acknowledgement, so a null packet is answered with a null packet: that is what
   cflib's UDP scan waits for;
 - platform (port 13; crtp_platform.md, platformservice.c): channel 0 commands echoed after they act
-  (continuous wave 0, arm 1 and recover 2 answered [cmd, success, state], user notification 3 answered
-  empty); channel 1 version: protocol version 0 -> [0, int32], firmware version 1 -> [1, release string],
+  (continuous wave 0; arm 1 answered [1, success, is armed], from the twin's supervisor; from protocol 12
+  recover 2 answered [2, success, not crashed] and user notification 3 answered empty); channel 1
+  version: protocol version 0 -> [0, int32], firmware version 1 -> [1, release string],
   device type 2 -> [2, "Crazyflie 2.1"]; channel 2 is the app channel (no app here);
 - memory (port 4; crtp_mem.md, crtp_mem.c): no memories: GET_NBR_OF_MEMS 1 -> [1, 0]; GET_MEM_INFO 2 ->
   [2, id] (the invalid-id answer); reads and writes -> [id, address, EIO];
 - localization (port 6; crtp_localization_service.c): external position (channel 0) and the generic
   channel's pose packets are accepted with a note (the twin flies on the true state, there is no
-  estimator); the deprecated emergency stop (generic type 3) stops the motors;
-- supervisor (port 9, from protocol 12; crtp_supervisor.c): info requests answered with the state bits
-  (GET_STATE_BITFIELD 0x0C -> [0x8C, uint16]; 0x01..0x0B one bit each), commands arm 1 and recover 2
-  answered [0x80 | cmd, success, state], emergency stop 3 stops the motors.
+  estimator); the generic channel's emergency stop (type 3) and its watchdog (type 4) go to the supervisor;
+- supervisor (port 9, from protocol 12; crtp_supervisor.c): info requests answered with the twin
+  supervisor's info bitfield (GET_STATE_BITFIELD 0x0C -> [0x8C, uint16]; 0x01..0x0B one bit each),
+  commands arm 1 and recover 2 answered [0x80 | cmd, success, state], emergency stop 3 and its watchdog 4
+  passed to the supervisor.
 A client is the address of the last non-null packet; the firmware's radio link counts as connected while a
 packet arrived in the last RADIO_ACTIVITY_TIMEOUT_MS (1000 ms, the default configuration): after that, as
 logRunBlock does, the log blocks are reset.
@@ -30,7 +32,7 @@ from collections.abc import Callable
 from typing import Any
 
 from . import crtp
-from .commanding import PositionModeCommander
+from .commanding import TwinCommander
 from .console import Console
 from .log_service import LogService
 from .param_service import ParamService
@@ -61,7 +63,7 @@ class Endpoint:
         self.console = Console(f"cf{index}", self.send)
         self.params = ParamService(vehicle, self.send, self.console, self.protocol)
         self.log = LogService(vehicle, self.send, self.console)
-        self.commander: Any = PositionModeCommander(vehicle, self.console)
+        self.commander = TwinCommander(vehicle, self.console)
         self.setpoints = SetpointService(vehicle.release, self.commander, self.console)
         self.command_log = command_log
         self.received = 0
@@ -150,9 +152,14 @@ class Endpoint:
             self.console.drop(f"empty platform packet on channel {pk.channel}", now_ms)
         elif pk.channel == 0:
             cmd = data[0]
-            if cmd in (1, 2):  # arm, recover (deprecated on this port from protocol 12)
-                self.send(crtp.PLATFORM, 0, bytes((cmd, 1, 1)))
-            elif cmd == 3:
+            if cmd == 1:  # arm (deprecated on this port from protocol 12); no argument: a query
+                ok, armed = self.commander.arm(bool(data[1])) if len(data) >= 2 else (False, None)
+                armed = self.commander.supervisor.is_armed() if armed is None else armed
+                self.send(crtp.PLATFORM, 0, bytes((1, int(ok), int(armed))))
+            elif cmd == 2 and self.protocol >= 12:  # recover, 2026.08 only
+                ok, recovered = self.commander.recover()
+                self.send(crtp.PLATFORM, 0, bytes((2, int(ok), int(recovered))))
+            elif cmd == 3 and self.protocol >= 12:
                 self.send(crtp.PLATFORM, 0, b"")
             else:
                 self.send(crtp.PLATFORM, 0, data)
@@ -179,8 +186,10 @@ class Endpoint:
 
     def _localization(self, pk: crtp.Packet, now_ms: int) -> None:
         if pk.channel == 1 and pk.data[:1] == b"\x03":
-            self.commander.setpoint("stop", (), now_ms)
-            self.console.say("emergency stop (localization port): motors off")
+            self.commander.emergency_stop("localization", now_ms)
+            return
+        if pk.channel == 1 and pk.data[:1] == b"\x04":
+            self.commander.emergency_stop_watchdog(now_ms)
             return
         self.console.note_once(
             "localization",
@@ -201,8 +210,13 @@ class Endpoint:
             elif 1 <= cmd <= 0x0B:
                 self.send(crtp.SUPERVISOR, 0, bytes((0x80 | cmd, (bits >> (cmd - 1)) & 1)))
         elif pk.channel == 1:
-            if cmd in (1, 2):
-                self.send(crtp.SUPERVISOR, 1, bytes((0x80 | cmd, 1, 1)))
+            if cmd == 1 and len(data) >= 2:
+                ok, armed = self.commander.arm(bool(data[1]))
+                self.send(crtp.SUPERVISOR, 1, bytes((0x81, int(ok), int(armed))))
+            elif cmd == 2:
+                ok, recovered = self.commander.recover()
+                self.send(crtp.SUPERVISOR, 1, bytes((0x82, int(ok), int(recovered))))
             elif cmd == 3:
-                self.commander.setpoint("stop", (), now_ms)
-                self.console.say("emergency stop (supervisor port): motors off")
+                self.commander.emergency_stop("supervisor", now_ms)
+            elif cmd == 4:
+                self.commander.emergency_stop_watchdog(now_ms)

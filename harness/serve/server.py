@@ -22,6 +22,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from harness.cosim.inprocess import _unit as column_unit
 from harness.cosim.recorder import Recorder
 
@@ -37,6 +39,7 @@ RESYNC_AFTER_S = 0.5  # a pacer this far behind stops trying to catch up and say
 # datagrams handled per socket between two ticks: a flooding client cannot stall the clock (the rest wait in
 # the socket's buffer, and what overflows it is lost, as packets are lost over the radio)
 MAX_PER_POLL = 64
+QUIET_FLOATS = {"over": "ignore", "invalid": "ignore", "divide": "ignore"}
 
 
 class Server:
@@ -167,7 +170,9 @@ class Server:
 
     def step(self, ms: int = 1) -> None:
         """Advance the simulated clock by ms ticks, handling datagrams before each tick; never sleeps."""
-        with self._lock:
+        # the twin's float32 may overflow to inf as the firmware's does (a planner fed extreme values):
+        # numpy's warnings about it are not the user's business
+        with self._lock, np.errstate(**QUIET_FLOATS):
             for _ in range(ms):
                 if self._sockets:
                     self.poll()
@@ -191,7 +196,7 @@ class Server:
             wait = due - time.perf_counter()
             if wait > 0:
                 if selector.select(wait):
-                    with self._lock:
+                    with self._lock, np.errstate(**QUIET_FLOATS):
                         self.poll()
                 continue
             if keep is not None:

@@ -2,9 +2,12 @@
 time.
 
 The models and the tick are harness.cosim's in-process backend (make_models, InProcessBackend), so a tick here
-is a tick of `cfsim run --path direct`: the setpoint applied when it changes, the controller reads the plant's
-outputs at t and steps, the sample at t is recorded, then the plant steps over [t, t+1 ms)
-(harness/cosim/loop.py). What differs is only where the setpoint comes from: the packets a client sends.
+is a tick of `cfsim run --path direct`: the controller reads the plant's outputs at t and steps, the sample
+at t is recorded, then the plant steps over [t, t+1 ms) (harness/cosim/loop.py). What differs is where the
+setpoint comes from: the stabilizer runs its commander path (Stabilizer.use_commander: the firmware's
+commander with its priorities, the high-level commander and the supervisor with its watchdog), fed by the
+packets a client sends. The supervisor's tumble check reads the accelerometer, which the twin gets from the
+plant (acc_body).
 
 A vehicle whose state leaves what any Crazyflie can do (the loop's divergence limits) stops ticking and says
 why; the others are not affected.
@@ -12,35 +15,18 @@ why; the others are not affected.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import Any
+
+from crazyflie_twin.commander import PRIORITY_CRTP
 
 from harness.cosim.inprocess import InProcessBackend, make_models
 from harness.cosim.loop import MAX_SPEED, MAX_TILT_RAD, divergence
 from harness.cosim.recorder import DEFAULT_RECORD, OPTIONAL_RECORD, Recorder
-from harness.cosim.setpoints import NULL_SETPOINT, Setpoint
+from harness.cosim.setpoints import NULL_SETPOINT
 
 from .tables import G
 
 RECORD_INTERVAL_MS = 10  # cfsim run's default
-
-
-@dataclass
-class Target:
-    """What the controller is asked to fly, in firmware units, for the ctrltarget log group."""
-
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-    vx: float = 0.0
-    vy: float = 0.0
-    vz: float = 0.0
-    roll: float = 0.0
-    pitch: float = 0.0
-    yaw: float = 0.0  # deg
-    yaw_rate: float = 0.0  # deg/s
-    thrust: float = 0.0
 
 
 class Vehicle:
@@ -59,6 +45,9 @@ class Vehicle:
         x0, y0, z0, yaw0 = start
         overrides = {"x0": x0, "y0": y0, "z0": z0, "yaw0": yaw0, **(plant_params or {})}
         self.plant, self.controller = make_models(preset, release, overrides)
+        if self.controller.commander is None:
+            raise ValueError(f"release {release!r} is not a firmware release: serve 2023.11 or 2026.08")
+        self.controller.use_commander = True
         for name, value in (controller_params or {}).items():
             self.controller.set_param(name, value)
         self.release, self.preset, self.start = release, preset, start
@@ -67,9 +56,7 @@ class Vehicle:
         self.backend = InProcessBackend(self.plant, self.controller, record, "m")
         self.recorder = recorder
         self.t_ms = 0  # the next tick's time
-        self.setpoint: Setpoint = NULL_SETPOINT
-        self._held: Setpoint | None = None
-        self.target = Target()
+        self._started = False
         self.stopped = ""  # why the vehicle stopped ticking (divergence, model error), or ""
         self._v_prev = (self.plant.vx, self.plant.vy, self.plant.vz)
         self.low_voltage = 3.2  # pm.lowVoltage
@@ -77,16 +64,14 @@ class Vehicle:
     # -- commands ------------------------------------------------------------------------------------------
 
     def fly_to(self, x: float, y: float, z: float, yaw_deg: float) -> None:
-        """An absolute position and yaw setpoint (the position mode the twin's stabilizer flies)."""
-        self.setpoint = Setpoint(True, x, y, z, math.radians(yaw_deg))
-        t = self.target
-        t.x, t.y, t.z, t.yaw = x, y, z, yaw_deg
-        t.vx = t.vy = t.vz = t.roll = t.pitch = t.yaw_rate = t.thrust = 0.0
+        """A position setpoint at CRTP priority now, as a generic-commander position packet sets it."""
+        commander = self.controller.commander
+        commander.set_setpoint(commander.position(x, y, z, yaw_deg), PRIORITY_CRTP, self.t_ms)
 
-    def motors_off(self) -> None:
-        """The null setpoint: every mode off, motors off."""
-        self.setpoint = NULL_SETPOINT
-        self.target = Target()
+    @property
+    def target(self):
+        """The setpoint the controller flew at the last tick (setpoint_t, firmware units)."""
+        return self.controller._setpoint
 
     # -- time ----------------------------------------------------------------------------------------------
 
@@ -97,9 +82,9 @@ class Vehicle:
             return
         backend = self.backend
         try:
-            if self.setpoint is not self._held:
-                backend.apply_setpoint(self.setpoint, t)
-                self._held = self.setpoint
+            if not self._started:  # the position-mode inputs are not read on the commander path
+                backend.apply_setpoint(NULL_SETPOINT, t)
+                self._started = True
             roll, pitch, vx, vy, vz = backend.read_plant(t)
             if not (
                 -MAX_TILT_RAD <= roll <= MAX_TILT_RAD
@@ -114,6 +99,8 @@ class Vehicle:
                 self.recorder.append((t / 1000.0, *backend.sample(t)))
             self._v_prev = (vx, vy, vz)
             backend.step_plant(t)
+            c = self.controller
+            c.acc_x, c.acc_y, c.acc_z = self.acc_body
         except Exception as exc:  # a model error stops this vehicle only, as it stops a cfsim run
             self.stopped = f"model raised at t = {t / 1000:.3f} s: {type(exc).__name__}: {exc}"
 
@@ -142,10 +129,6 @@ class Vehicle:
         """pm.state: 0 on battery, 3 low power once the voltage is below pm.lowVoltage (no charger here)."""
         return 3 if self.plant.vbat < self.low_voltage else 0
 
-    @property
-    def flying(self) -> bool:
-        return self.plant.z > 0.0 and any(getattr(self.controller, f"m{i}") > 0 for i in range(1, 5))
-
     def supervisor_bits(self) -> int:
-        """The supervisor's info bitfield as far as the twin knows it (bit 3 can fly, bit 4 is flying)."""
-        return (0 if self.stopped else 1 << 3) | (1 << 4 if self.flying else 0)
+        """The supervisor's info bitfield (supervisor.info; crtp_supervisor.md's bits)."""
+        return int(self.controller.supervisor.info_bitfield)

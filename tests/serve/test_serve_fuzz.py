@@ -38,70 +38,125 @@ VALID = [
 ]
 
 
-def _hover(server: Server) -> None:
-    for v in server.vehicles:
-        v.fly_to(v.start[0], v.start[1], 0.5, 0.0)
+SETPOINT_PORTS = (3, 7, 8)
 
 
-def _fuzz_packets(rng: random.Random, n: int) -> list[bytes]:
-    out = []
-    for _ in range(n):
+def _hold(server: Server, ms: int, z: float = 0.5) -> None:
+    """Stream a hover setpoint every 20 ms for ms simulated milliseconds, as a script does (the supervisor
+    levels a vehicle out 500 ms after its last setpoint and locks it after 2000 ms)."""
+    for _ in range(ms // 20):
+        for v in server.vehicles:
+            v.fly_to(v.start[0], v.start[1], z, 0.0)
+        server.step(20)
+
+
+def _stops(datagram: bytes) -> bool:
+    """An emergency stop or its watchdog (localization generic type 3/4, supervisor command 3/4)."""
+    port, ch = datagram[0] >> 4, datagram[0] & 3
+    return port in (6, 9) and ch == 1 and datagram[1:2] in (b"\x03", b"\x04")
+
+
+def _garbage(rng: random.Random, n: int) -> list[bytes]:
+    """Datagrams no firmware could act on as a command: random bytes, valid packets cut short or sent to
+    an unknown port or channel, valid headers with random payloads, but never an acceptable setpoint or an
+    emergency stop (those are commands, tested below)."""
+    out: list[bytes] = []
+    while len(out) < n:
         kind = rng.randrange(4)
         if kind == 0:  # random bytes, any length (0 and > 31 are not packets at all)
-            out.append(bytes(rng.randrange(256) for _ in range(rng.randrange(40))))
+            d = bytes(rng.randrange(256) for _ in range(rng.randrange(40)))
         elif kind == 1:  # a valid packet cut short
             port, ch, data = rng.choice(VALID)
-            out.append(bytes(((port << 4) | 0x0C | ch,)) + data[: rng.randrange(len(data) + 1)])
-        elif kind == 2:  # a valid packet on an unknown port or channel
+            d = bytes(((port << 4) | 0x0C | ch,)) + data[: rng.randrange(len(data))]
+        elif kind == 2:  # a valid payload on an unknown port
             _, _, data = rng.choice(VALID)
-            out.append(bytes(((rng.choice((1, 10, 11, 12, 14)) << 4) | rng.randrange(4),)) + data)
+            d = bytes(((rng.choice((1, 10, 11, 12, 14)) << 4) | rng.randrange(4),)) + data
         else:  # a valid header with random payload (out-of-range ids, types, values)
             port, ch, data = rng.choice(VALID)
-            noise = bytes(rng.randrange(256) for _ in range(len(data)))
-            out.append(bytes(((port << 4) | 0x0C | ch,)) + noise)
+            d = bytes(((port << 4) | 0x0C | ch,)) + bytes(rng.randrange(256) for _ in range(len(data)))
+        if d and kind != 1 and (d[0] >> 4 in SETPOINT_PORTS or _stops(d)):
+            continue
+        out.append(d)
     return out
 
 
-def test_fuzz_leaves_the_server_flying_and_the_other_vehicle_untouched():
+def _random_setpoints(rng: random.Random, n: int) -> list[bytes]:
+    """Setpoint packets of the right sizes with random bytes: random modes, values and commands."""
+    out = []
+    for _ in range(n):
+        port, size = rng.choice(((3, 14), (7, 17), (7, 1), (7, 19), (8, 18), (8, 19), (8, 2), (8, 27)))
+        body = bytes(rng.randrange(256) for _ in range(size))
+        if port == 7:
+            body = bytes((rng.randrange(13),)) + body[1:]
+        elif port == 8:
+            body = bytes((rng.randrange(15),)) + body[1:]
+        out.append(bytes(((port << 4) | 0x0C,)) + body)
+    return out
+
+
+def _pose(v) -> tuple[float, ...]:
+    p = v.plant
+    return (p.x, p.y, p.z, p.vx, p.vy, p.vz, p.roll, p.pitch, p.yaw)
+
+
+def test_garbage_changes_nothing_and_the_console_is_not_flooded():
     rng = random.Random(20261222)
     server = Server(2, port=TEST_PORT).start()
-    alone = Server(1, port=TEST_PORT + 5, starts=[server.vehicles[1].start]).start()
+    alone = Server(1, port=TEST_PORT + 5).start()
     client = RawClient(server, 0)
     try:
-        _hover(server)
-        _hover(alone)
-        server.step(2000)
-        alone.step(2000)
-        packets = _fuzz_packets(rng, 5000)
-        for k in range(0, len(packets), 50):  # 50 datagrams a millisecond
-            for datagram in packets[k : k + 50]:
+        for s in (server, alone):
+            _hold(s, 2000)
+        packets = _garbage(rng, 5000)
+        for k in range(0, len(packets), 100):  # 100 datagrams per 20 ms
+            for datagram in packets[k : k + 100]:
                 client.send_raw(datagram)
-            server.step(1)
-            alone.step(1)
+            _hold(server, 20)
+            _hold(alone, 20)
             client.packets()
-        client.send(7, 0, struct.pack("<Bffff", 7, 0.0, 0.0, 0.5, 0.0))  # back to a hover
-        server.step(3000)
-        alone.step(3000)
+        for s in (server, alone):
+            _hold(s, 1000)
         fuzzed, other = server.vehicles
         assert not fuzzed.stopped and not other.stopped
-        assert fuzzed.plant.z > 0.2  # still in the air
-        # the untouched vehicle flies bit for bit as the same vehicle served alone
-        assert (other.plant.x, other.plant.y, other.plant.z, other.plant.yaw) == (
-            alone.vehicles[0].plant.x, alone.vehicles[0].plant.y, alone.vehicles[0].plant.z,
-            alone.vehicles[0].plant.yaw,
-        )  # fmt: skip
-        # the server still answers
+        # nothing in the garbage was a command: the fuzzed vehicle flies bit for bit as one served alone
+        assert _pose(fuzzed) == _pose(alone.vehicles[0])
+        assert fuzzed.controller.supervisor.state_name == "Flying"
         client.packets()
-        assert client.ask(15, 0, b"ping") == [(15, 0, b"ping")]
+        assert client.ask(15, 0, b"ping") == [(15, 0, b"ping")]  # the server still answers
         console = server.endpoints[0].console
-        assert sum(console.dropped.values()) > 100
+        assert sum(console.dropped.values()) > 1000
         # reasons that differ in their numbers only share a report, said at most once per simulated second
         seconds = server.now_ms / REPORT_EVERY_MS
         drop_lines = [line for line in console.lines if line.startswith("dropped ")]
         kinds = Counter(re.sub(r"\d+", "#", line.partition("the last: ")[2]) for line in drop_lines)
         assert kinds and max(kinds.values()) <= seconds + 1
-        assert len(drop_lines) < len(packets) / 20  # the console is not flooded
+        assert len(drop_lines) < len(packets) / 20
         assert not server.endpoints[1].console.dropped
+    finally:
+        client.close()
+        server.close()
+        alone.close()
+
+
+def test_random_setpoints_never_stop_the_server_or_the_other_vehicle():
+    rng = random.Random(7)
+    server = Server(2, port=TEST_PORT).start()
+    alone = Server(1, port=TEST_PORT + 5, starts=[server.vehicles[1].start]).start()
+    client = RawClient(server, 0)
+    try:
+        for s in (server, alone):
+            _hold(s, 1000)
+        for datagram in _random_setpoints(rng, 3000):
+            client.send_raw(datagram)
+            server.step(1)
+            alone.step(1)
+            client.packets()
+        fuzzed = server.vehicles[0]
+        # whatever it was told, the fuzzed vehicle ran without a model error (it may have been told to land,
+        # or flipped and been locked by its supervisor, as a Crazyflie would)
+        assert "model raised" not in fuzzed.stopped
+        assert _pose(server.vehicles[1]) == _pose(alone.vehicles[0])  # untouched, bit for bit
+        assert client.ask(15, 0, b"ping") == [(15, 0, b"ping")]
     finally:
         client.close()
         server.close()
@@ -116,8 +171,10 @@ def test_a_setpoint_flood_does_not_stall_the_clock():
             client.send(7, 0, struct.pack("<Bffff", 7, 0.0, 0.0, 0.5, 0.0))
         server.step(10)  # ten ticks, however many datagrams wait
         assert server.now_ms == 10
-        server.step(2000)
-        assert server.endpoints[0].received >= 640  # at least 64 a tick were handled
+        for _ in range(100):
+            client.send(7, 0, struct.pack("<Bffff", 7, 0.0, 0.0, 0.5, 0.0))
+            server.step(20)
+        assert server.endpoints[0].received >= 640  # 64 a tick were handled in the first ten ticks
         assert server.vehicles[0].plant.z > 0.3
     finally:
         client.close()
@@ -128,17 +185,16 @@ def test_values_that_cannot_be_flown_are_refused_with_a_note():
     server = Server(1, port=TEST_PORT).start()
     client = RawClient(server)
     try:
-        _hover(server)
-        server.step(2000)
+        _hold(server, 2000)
         client.send(7, 0, struct.pack("<Bffff", 7, float("nan"), 0.0, 0.5, 0.0))
         client.send(7, 0, struct.pack("<Bffff", 7, float("inf"), 0.0, 0.5, 0.0))
         client.send(2, 2, b"\x00\x00" + struct.pack("<f", float("nan")))  # pid_attitude.roll_kp = NaN
-        server.step(1000)
+        _hold(server, 1000)
         vehicle = server.vehicles[0]
         assert not vehicle.stopped and abs(vehicle.plant.z - 0.5) < 0.1
         assert vehicle.controller.params["pid_attitude.roll_kp"] == 6.0  # the default stays in force
         text = "\n".join(server.endpoints[0].console.lines)
-        assert "not finite" in text and "refused" in text
+        assert "out of range" in text and "refused" in text
     finally:
         client.close()
         server.close()
