@@ -1,6 +1,7 @@
 """The server: N served Crazyflies on consecutive UDP ports of 127.0.0.1, one simulated clock.
 
-The clock is an integer count of milliseconds. `step(n)` advances it by n ticks without sleeping: at each
+The clock is an integer count of milliseconds since the vehicles were switched on (start() boots them for
+BOOT_MS first). `step(n)` advances it by n ticks without sleeping: at each
 tick, the datagrams waiting on every socket are handled first (their arrival time is the tick's time), then
 every vehicle ticks and its log blocks that are due are sent. So a test can fly a minute of simulated time in
 a few seconds. `run()` paces the same ticks to the wall clock (`speed` 2.0 runs twice as fast as real time)
@@ -35,6 +36,10 @@ from .vehicle import Vehicle
 BASE_PORT = 19850  # cflib's UDP scan probes 19850..19859
 MAX_VEHICLES = 10
 HOST = "127.0.0.1"
+# A Crazyflie has been on for a while when a client connects: the served ones boot for this long (simulated)
+# before the sockets open, so that their supervisors are ready to fly (after 160 ms in 2026.08, 120 ms in
+# 2023.11) and a script's first take-off is not refused as too early.
+BOOT_MS = 1000
 RESYNC_AFTER_S = 0.5  # a pacer this far behind stops trying to catch up and says so
 # datagrams handled per socket between two ticks: a flooding client cannot stall the clock (the rest wait in
 # the socket's buffer, and what overflows it is lost, as packets are lost over the radio)
@@ -127,9 +132,12 @@ class Server:
         return send
 
     def start(self) -> Server:
-        """Bind the sockets (the clock does not move until step() or run())."""
+        """Boot the vehicles (BOOT_MS of simulated time) and bind the sockets; after that the clock moves in
+        step() or run() only."""
         if self._sockets:
             return self
+        if self.now_ms == 0:
+            self.step(BOOT_MS)
         self._selector = selectors.DefaultSelector()
         try:
             for i in range(self.count):

@@ -38,6 +38,7 @@ OUT_OF_RANGE = "with a value out of range (NaN, infinite or beyond 1e5)"
 def _flyable(values: tuple) -> bool:
     return all(-VALUE_LIMIT <= v <= VALUE_LIMIT for v in values)  # NaN fails both comparisons
 
+
 # generic type -> (name, struct after the type byte or None when the twin does not model it)
 _GENERIC_2026 = {
     0: ("stop", ""),

@@ -70,9 +70,9 @@ def realtime():
     previous = sys.getswitchinterval()
     sys.setswitchinterval(0.0005)  # the server thread ticks every ms; the default 5 ms GIL slice starves it
 
-    def make(count: int = 1, port: int = TEST_PORT, **options) -> Server:
+    def make(count: int = 1, port: int = TEST_PORT, speed: float = 1.0, **options) -> Server:
         server = Server(count, port=port, **options)
-        server.start_thread()
+        server.start_thread(speed)
         servers.append(server)
         return server
 

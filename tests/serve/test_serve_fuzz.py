@@ -169,8 +169,9 @@ def test_a_setpoint_flood_does_not_stall_the_clock():
     try:
         for _ in range(3000):
             client.send(7, 0, struct.pack("<Bffff", 7, 0.0, 0.0, 0.5, 0.0))
+        before = server.now_ms
         server.step(10)  # ten ticks, however many datagrams wait
-        assert server.now_ms == 10
+        assert server.now_ms == before + 10
         for _ in range(100):
             client.send(7, 0, struct.pack("<Bffff", 7, 0.0, 0.0, 0.5, 0.0))
             server.step(20)
