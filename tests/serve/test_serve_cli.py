@@ -1,0 +1,77 @@
+"""`cfsim serve` on the command line, its recordings, and the notes for what the twin does not model."""
+
+from __future__ import annotations
+
+import struct
+
+import pytest
+from conftest import TEST_PORT, RawClient
+
+from harness.cli import main
+from harness.cosim.recorder import DEFAULT_RECORD, read_result
+from harness.serve import Server
+
+
+def test_record_writes_cfsim_run_csv_and_the_commands_received(tmp_path):
+    server = Server(1, port=TEST_PORT, record_dir=tmp_path).start()
+    client = RawClient(server)
+    try:
+        for _ in range(100):  # 2 s of a 50 Hz position stream to (0, 0, 0.5)
+            client.send(7, 0, struct.pack("<Bffff", 7, 0.0, 0.0, 0.5, 0.0))
+            server.step(20)
+    finally:
+        client.close()
+        server.close()
+    result = read_result(tmp_path / "vehicle0.csv")
+    assert result.ok and set(DEFAULT_RECORD) <= set(result.columns)
+    assert result.units["z"] == "m" and result.meta["path"] == "serve" and result.meta["release"] == "2026.08"
+    t = result["t_s"]
+    assert t[0] == 0.0 and t[1] - t[0] == pytest.approx(0.01)  # cfsim run's 10 ms samples, from power-on
+    assert result["z"][-1] > 0.3  # it took off
+    lines = (tmp_path / "vehicle0_commands.csv").read_text().splitlines()
+    assert lines[0] == "t_s,port,channel,data_hex" and len(lines) == 101
+    first = lines[1].split(",")
+    assert (first[1], first[2]) == ("7", "0") and float(first[0]) == pytest.approx(1.0)  # after the 1 s boot
+    assert bytes.fromhex(first[3]) == struct.pack("<Bffff", 7, 0.0, 0.0, 0.5, 0.0)
+
+
+def test_cli_serves_for_a_duration_and_records(tmp_path, capsys):
+    status = main(["serve", "--port", str(TEST_PORT), "--duration", "0.3", "--speed", "4", "--record",
+                   str(tmp_path), "--start", "1,2,0,90", "--quiet"])  # fmt: skip
+    assert status == 0
+    result = read_result(tmp_path / "vehicle0.csv")
+    assert (result["x"][0], result["y"][0]) == (1.0, 2.0)
+    assert result["yaw"][0] == pytest.approx(1.5707963, abs=1e-6)
+    assert result["t_s"][-1] == pytest.approx(1.29)  # ticks 0 .. 1299 ms: the 1 s boot and 0.3 s served
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--count", "11"], "--count must be 1..10"),
+        (["--speed", "0"], "--speed must be a positive number"),
+        (["--start", "1,2"], "--start '1,2' must be"),
+        (["--start", "0,0,-1"], "below the floor"),
+        (["--release", "seed-simulink"], "not a firmware"),
+        (["--release", "1999.01"], "unknown release"),
+        (["--controller-param", "posCtlPid.nope=1"], "unknown controller parameter"),
+    ],
+)
+def test_cli_bad_arguments_are_named(args, message, capsys):
+    assert main(["serve", "--port", str(TEST_PORT), "--duration", "0.01", *args]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_port_in_use_is_a_clear_error(capsys):
+    with Server(1, port=TEST_PORT):
+        assert main(["serve", "--port", str(TEST_PORT), "--duration", "0.01"]) == 2
+    assert f"cannot listen on udp://127.0.0.1:{TEST_PORT}" in capsys.readouterr().err
+
+
+def test_not_modelled_parameters_and_localization_are_accepted_with_a_note(stepped):
+    server, client = stepped
+    client.ask(2, 3, b"\x00stabilizer\x00controller\x00\x08\x02")  # Mellinger
+    client.ask(6, 0, struct.pack("<fff", 0.1, 0.2, 0.3))  # an external position
+    console = "\n".join(server.endpoints[0].console.lines)
+    assert "stabilizer.controller = 2" in console and "PID" in console
+    assert "localization packets accepted" in console
