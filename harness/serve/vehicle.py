@@ -9,8 +9,9 @@ commander with its priorities, the high-level commander and the supervisor with 
 packets a client sends. The supervisor's tumble check reads the accelerometer, which the twin gets from the
 plant (acc_body).
 
-A vehicle whose state leaves what any Crazyflie can do (the loop's divergence limits) stops ticking and says
-why; the others are not affected.
+A vehicle whose state no model can fly on (NaN, or faster than the loop's 20 m/s limit) stops ticking and
+says why; the others are not affected. Unlike `cfsim run`, a tilt past 90 deg does not stop it: a client can
+flip a Crazyflie, and then the supervisor's tumble check stops the motors.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from typing import Any
 from crazyflie_twin.commander import PRIORITY_CRTP
 
 from harness.cosim.inprocess import InProcessBackend, make_models
-from harness.cosim.loop import MAX_SPEED, MAX_TILT_RAD, divergence
+from harness.cosim.loop import MAX_SPEED, divergence
 from harness.cosim.recorder import DEFAULT_RECORD, OPTIONAL_RECORD, Recorder
 from harness.cosim.setpoints import NULL_SETPOINT
 
@@ -86,11 +87,9 @@ class Vehicle:
                 backend.apply_setpoint(NULL_SETPOINT, t)
                 self._started = True
             roll, pitch, vx, vy, vz = backend.read_plant(t)
-            if not (
-                -MAX_TILT_RAD <= roll <= MAX_TILT_RAD
-                and -MAX_TILT_RAD < pitch < MAX_TILT_RAD
-                and vx * vx + vy * vy + vz * vz <= MAX_SPEED * MAX_SPEED
-            ):
+            # a served vehicle may be told to flip (the supervisor then stops it): only a state no model can
+            # fly on (NaN, or faster than any Crazyflie) stops it here
+            if not (vx * vx + vy * vy + vz * vz <= MAX_SPEED * MAX_SPEED and roll == roll and pitch == pitch):
                 cause = divergence(roll, pitch, vx, vy, vz)
                 self.stopped = f"vehicle diverged at t = {t / 1000:.3f} s: {cause}"
                 return

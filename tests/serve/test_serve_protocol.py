@@ -185,7 +185,7 @@ def test_log_data_layout_period_and_values(stepped):
     ids = _log_ids(client)
     server.vehicles[0].fly_to(0.0, 0.0, 0.5, 0.0)
     server.step(1500)
-    wanted = ((7, "stateEstimate.z"), (2, "motor.m1"), (8, "stateEstimate.z"), (1, "stateEstimate.z"))
+    wanted = ((7, "stateEstimate.z"), (2, "motor.m1"), (8, "stateEstimate.z"), (1, "pm.vbat"))
     fields = b"".join(struct.pack("<BH", t, ids[n]) for t, n in wanted)
     assert _control(client, 6, 3, fields) == 0
     assert _control(client, 3, 3, 1) == 0  # START, period 1 x 10 ms
@@ -197,12 +197,13 @@ def test_log_data_layout_period_and_values(stepped):
     assert stamps == [start_ms + 10 * (k + 1) for k in range(10)]
     last = data[-1][2]
     assert last[0] == 3 and len(last) == 4 + 4 + 2 + 2 + 1
-    z, m1, z16, z8 = struct.unpack("<fHeB", last[4:])
+    z, m1, z16, vbat8 = struct.unpack("<fHeB", last[4:])
     vehicle = server.vehicles[0]
     assert z == struct.unpack("<f", struct.pack("<f", vehicle.controller.z))[0]
     assert m1 == vehicle.controller.m1 and 0 < m1 < 65536
     assert z16 == pytest.approx(z, abs=2**-11)  # IEEE half: 11 significant bits
-    assert z8 == math.trunc(z)  # a float fetched as an integer truncates (C conversion)
+    vbat = struct.unpack("<f", struct.pack("<f", vehicle.plant.vbat))[0]
+    assert 3.5 < vbat < 4.0 and vbat8 == math.trunc(vbat)  # a float fetched as an integer truncates (C)
     assert _control(client, 4, 3) == 0  # STOP
     server.step(50)
     assert not [p for p in client.packets() if p[:2] == (LOG, 2)]
