@@ -158,11 +158,13 @@ class Server:
         return [f"udp://{self.host}:{self.port + i}" for i in range(self.count)]
 
     def poll(self) -> int:
-        """Handle every datagram waiting now; returns how many."""
+        """Handle the datagrams waiting now (up to MAX_PER_POLL a socket); returns how many."""
         n = 0
         now = self.now_ms
-        for i, sock in enumerate(self._sockets):
-            endpoint = self.endpoints[i]
+        # one select for every socket: a failed recvfrom per socket and tick costs more than the models' spare
+        for key, _ in self._selector.select(0):
+            i = key.data
+            sock, endpoint = self._sockets[i], self.endpoints[i]
             for _ in range(MAX_PER_POLL):
                 try:
                     data, address = sock.recvfrom(2048)
