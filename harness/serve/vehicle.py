@@ -16,6 +16,7 @@ flip a Crazyflie, and then the supervisor's tumble check stops the motors.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from crazyflie_twin.commander import PRIORITY_CRTP
@@ -23,7 +24,7 @@ from crazyflie_twin.commander import PRIORITY_CRTP
 from harness.cosim.inprocess import InProcessBackend, make_models
 from harness.cosim.loop import MAX_SPEED, divergence
 from harness.cosim.recorder import DEFAULT_RECORD, OPTIONAL_RECORD, Recorder
-from harness.cosim.setpoints import NULL_SETPOINT
+from harness.cosim.setpoints import NULL_SETPOINT, Setpoint
 
 from .tables import G
 
@@ -69,6 +70,14 @@ class Vehicle:
         commander = self.controller.commander
         commander.set_setpoint(commander.position(x, y, z, yaw_deg), PRIORITY_CRTP, self.t_ms)
 
+    def _flown_setpoint(self) -> Setpoint:
+        """The recorded setpoint columns: the position and yaw fields of the setpoint the controller flew
+        (yaw in rad; sp_active 0 for the null setpoint, every mode off)."""
+        sp = self.controller._setpoint
+        active = any(m != 0 for m in sp.mode)
+        p = sp.position
+        return Setpoint(active, float(p.x), float(p.y), float(p.z), math.radians(float(sp.attitude.yaw)))
+
     @property
     def target(self):
         """The setpoint the controller flew at the last tick (setpoint_t, firmware units)."""
@@ -95,6 +104,7 @@ class Vehicle:
                 return
             backend.step_controller(t)
             if self.recorder is not None and t % RECORD_INTERVAL_MS == 0:
+                backend.held.value = self._flown_setpoint()
                 self.recorder.append((t / 1000.0, *backend.sample(t)))
             self._v_prev = (vx, vy, vz)
             backend.step_plant(t)

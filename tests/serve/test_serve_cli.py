@@ -28,6 +28,8 @@ def test_record_writes_cfsim_run_csv_and_the_commands_received(tmp_path):
     t = result["t_s"]
     assert t[0] == 0.0 and t[1] - t[0] == pytest.approx(0.01)  # cfsim run's 10 ms samples, from power-on
     assert result["z"][-1] > 0.3  # it took off
+    assert (result["sp_active"][-1], result["x_sp"][-1], result["z_sp"][-1]) == (1.0, 0.0, 0.5)
+    assert result["sp_active"][0] == 0.0  # the null setpoint before the first packet
     lines = (tmp_path / "vehicle0_commands.csv").read_text().splitlines()
     assert lines[0] == "t_s,port,channel,data_hex" and len(lines) == 101
     first = lines[1].split(",")
