@@ -12,6 +12,7 @@ import logging
 import math
 import multiprocessing
 import os
+import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -112,6 +113,8 @@ def _serve(
     speed: float, duration: float | None,
 ) -> int:  # fmt: skip
     server = Server(count, port=port, starts=starts, record_dir=record, first_index=first_index, **options)
+    # SIGTERM ends the server as Ctrl-C does (the recordings are finished); a background job ignores SIGINT
+    signal.signal(signal.SIGTERM, _terminate)
     server.start()
     for i, uri in enumerate(server.uris):
         logging.getLogger("harness.serve").warning(
@@ -126,6 +129,10 @@ def _serve(
         stopped = [e.vehicle.stopped for e in server.endpoints if e.vehicle.stopped]
         server.close(status, "; ".join(stopped))
     return 0
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def _worker(*args: Any) -> None:
@@ -165,11 +172,17 @@ def run(args: argparse.Namespace) -> int:
         index += share
     for p in procs:
         p.start()
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         for p in procs:
             p.join()
     except KeyboardInterrupt:  # the workers got the same Ctrl-C (one process group) and finish their files
         for p in procs:
             p.join()
+    finally:
+        for p in procs:  # a SIGTERM to this process is passed on
+            if p.is_alive():
+                p.terminate()
+                p.join()
     failed = [p for p in procs if p.exitcode not in (0, None)]
     return 1 if failed else 0

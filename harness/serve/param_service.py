@@ -4,7 +4,8 @@ them.
 Facts (crtp_parameters.md, param_logic.c, param_task.c of the release): channel 0 TOC (GET_ITEM_V2 2 -> [2,
 id16, type, group\\0, name\\0], an id out of range -> [2]; GET_INFO_V2 3 -> [3, count16, crc32]); channel 1
 read ([id16] -> [id16, 0, value], unknown id -> [id16, ENOENT]); channel 2 write ([id16, value] -> the same
-packet echoed after the write; unknown id -> [id16, ENOENT]; a read-only one gets no answer); channel 3 misc:
+packet echoed after the write; unknown id -> [id16, ENOENT]; a read-only one (the deck.* flags) gets no
+answer); channel 3 misc:
 SET_BY_NAME 0 (answer [0, group\\0, name\\0, result]: ENOENT unknown name, EINVAL type mismatch, EACCES
 read-only), GET_EXTENDED_TYPE 2 (v1, answer [2, id16, ext] or [2, id16, PARAM_NOT_FOUND 2]),
 GET_EXTENDED_TYPE_V2 7 ([7, id16, 0, ext] or [7, id16, ENOENT]), PERSISTENT_STORE 3, GET_STATE 4, CLEAR 5,
@@ -92,6 +93,11 @@ class ParamService:
                 return
             entry = self.entries[ident]
             if pk.channel == WRITE:
+                if entry.readonly:  # the firmware does not answer a write to a read-only parameter
+                    self.console.note_once(
+                        f"ro:{entry.full_name}", f"param {entry.full_name} is read-only", now_ms
+                    )
+                    return
                 self.write(entry, data[2:], now_ms)
                 self.send(crtp.PARAM, WRITE, data[:2] + self.pack(entry, self.value(entry)))
             else:
@@ -176,6 +182,7 @@ class ParamService:
         else:
             entry = self.entries[index]
             result = errno.EINVAL if rest[0] != PARAM_TYPES[entry.ctype] else 0
+            result = errno.EACCES if result == 0 and entry.readonly else result
             if result == 0:
                 self.write(entry, rest[1:], now_ms)
         self.send(crtp.PARAM, MISC, bytes((SET_BY_NAME,)) + group + b"\0" + name + b"\0" + bytes((result,)))

@@ -41,6 +41,7 @@ class ParamEntry:
     default: float
     persistent: bool = False
     core: bool = False
+    readonly: bool = False
     twin: bool = False  # a tunable parameter of the twin: a write changes the flight
     note: str = ""  # for a stored, not modelled parameter: what the console says when it is written
 
@@ -51,6 +52,7 @@ class ParamEntry:
     @property
     def type_byte(self) -> int:
         flags = (PARAM_EXTENDED if self.persistent else 0) | (PARAM_CORE if self.core else 0)
+        flags |= PARAM_RONLY if self.readonly else 0
         return PARAM_TYPES[self.ctype] | flags
 
 
@@ -87,6 +89,12 @@ _NOT_MODELLED: tuple[ParamEntry, ...] = (
                note="pm.state uses it; the twin has no low-battery behaviour"),
     ParamEntry("pm", "criticalLowVoltage", "float", 3.0, persistent=True, core=True,
                note="stored; the twin has no low-battery behaviour"),
+    # deck drivers: PARAM_ADD_CORE(PARAM_UINT8 | PARAM_RONLY, bc<Deck>, &isInit), 0 when the deck is absent.
+    # No deck is modelled; these are the decks whose flag the Crazyflie client reads when it connects (a
+    # missing one raises inside its callbacks and stalls cflib's parameter reads)
+    *(ParamEntry("deck", name, "uint8", 0, core=True, readonly=True)
+      for name in ("bcAI", "bcColorLedBot", "bcColorLedTop", "bcFlow", "bcFlow2", "bcLedRing",
+                   "bcLighthouse4", "bcLoco", "bcMultiranger", "bcUSD", "bcZRanger", "bcZRanger2")),
 )  # fmt: skip
 
 

@@ -102,6 +102,26 @@ def test_param_read_write_and_refusals(stepped):
     assert client.ask(PARAM, 3, b"\x00posCtlPid\x00zKp\x00\x08\x01")[0][2][-1] == errno.EINVAL
     assert client.ask(PARAM, 3, b"\x00posCtlPid\x00zKp\x00\x06" + struct.pack("<f", 2.5))[0][2][-1] == 0
     assert server.vehicles[0].controller.params["posCtlPid.zKp"] == 2.5
+    # deck.bcLighthouse4 is PARAM_UINT8 | PARAM_RONLY | core (0x68): 0 (no deck), EACCES by name, no answer
+    # to a write
+    ident, type_byte = toc["deck.bcLighthouse4"]
+    assert type_byte == 0x68
+    deck = struct.pack("<H", ident)
+    assert client.ask(PARAM, 1, deck) == [(PARAM, 1, deck + b"\0\0")]
+    assert client.ask(PARAM, 3, b"\x00deck\x00bcLighthouse4\x00\x08\x01")[0][2][-1] == errno.EACCES
+    assert client.ask(PARAM, 2, deck + b"\x01") == []
+    # the deck flags the Crazyflie client reads on connecting (its FlightTab, LEDRingTab, ColorLEDTab,
+    # lighthouse tab): a missing one raises in its callback and stalls cflib's parameter reads
+    for name in (
+        "bcZRanger",
+        "bcZRanger2",
+        "bcFlow",
+        "bcFlow2",
+        "bcLedRing",
+        "bcColorLedBot",
+        "bcColorLedTop",
+    ):
+        assert toc[f"deck.{name}"][1] == 0x68
 
 
 def test_param_extended_type_and_default(stepped):
