@@ -238,3 +238,49 @@ def test_supervisor_bitfield_answers(stepped):
     _, client = stepped
     [(port, ch, data)] = client.ask(SUPERVISOR, 0, b"\x0c")
     assert (port, ch, data[0], len(data)) == (SUPERVISOR, 0, 0x8C, 3)
+
+
+def _fly(server, client, payload: bytes, ms: int, port: int = GENERIC) -> None:
+    for _ in range(ms // 20):  # a 50 Hz stream, as a script sends it
+        client.send(port, 0, payload)
+        server.step(20)
+
+
+@pytest.mark.parametrize(
+    "release, payload",
+    [
+        # 2026.08 velocity world (type 8): yaw rate as sent
+        ("2026.08", struct.pack("<Bffff", 8, 0.3, 0.0, 0.0, 30.0)),
+        # 2023.11's type 1 negates the yaw rate, and cflib sends -yawrate to a protocol-7 firmware
+        ("2023.11", struct.pack("<Bffff", 1, 0.3, 0.0, 0.0, -30.0)),
+    ],
+)
+def test_velocity_world_setpoints_of_both_releases_fly_the_same(release, payload):
+    server = Server(1, port=TEST_PORT, release=release).start()
+    client = RawClient(server)
+    try:
+        _fly(server, client, struct.pack("<Bffff", 7, 0.0, 0.0, 0.5, 0.0), 3000)  # hover first
+        _fly(server, client, payload, 2000)
+        plant = server.vehicles[0].plant
+        x0, yaw0 = plant.x, plant.yaw
+        _fly(server, client, payload, 1000)
+        assert plant.x - x0 == pytest.approx(0.3, abs=0.06)  # 0.3 m/s along the world's x, whatever the yaw
+        assert math.degrees(plant.yaw - yaw0) == pytest.approx(30.0, abs=3.0)  # +30 deg/s, counter-clockwise
+    finally:
+        client.close()
+        server.close()
+
+
+def test_hover_setpoint_holds_its_height_and_flies_in_the_body_frame():
+    server = Server(1, port=TEST_PORT, release="2026.08").start()
+    client = RawClient(server)
+    try:
+        _fly(server, client, struct.pack("<Bffff", 7, 0.0, 0.0, 0.5, 90.0), 4000)  # hover facing +y
+        plant = server.vehicles[0].plant
+        y0 = plant.y
+        _fly(server, client, struct.pack("<Bffff", 10, 0.2, 0.0, 0.0, 0.7), 3000)  # forward 0.2 m/s, z 0.7 m
+        assert plant.y - y0 > 0.3 and abs(plant.x) < 0.1  # forward is the world's +y at yaw 90 deg
+        assert plant.z == pytest.approx(0.7, abs=0.05)
+    finally:
+        client.close()
+        server.close()
