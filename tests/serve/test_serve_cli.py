@@ -77,3 +77,14 @@ def test_not_modelled_parameters_and_localization_are_accepted_with_a_note(stepp
     console = "\n".join(server.endpoints[0].console.lines)
     assert "stabilizer.controller = 2" in console and "PID" in console
     assert "localization packets accepted" in console
+
+
+def test_cli_shares_vehicles_over_worker_processes(tmp_path):
+    status = main(["serve", "--count", "3", "--workers", "2", "--port", str(TEST_PORT), "--duration", "0.2",
+                   "--speed", "4", "--record", str(tmp_path), "--quiet"])  # fmt: skip
+    assert status == 0
+    starts = [read_result(tmp_path / f"vehicle{i}.csv")["y"][0] for i in range(3)]
+    assert starts == [0.0, 0.5, 1.0]  # numbered and placed as one process would
+    assert [read_result(tmp_path / f"vehicle{i}.csv").meta["uri"] for i in range(3)] == [
+        f"udp://127.0.0.1:{TEST_PORT + i}" for i in range(3)
+    ]
