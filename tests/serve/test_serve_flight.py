@@ -171,3 +171,23 @@ def test_a_client_that_vanishes_mid_flight_meets_the_watchdog():
         assert server.vehicles[0].plant.z < 0.01  # it fell
     finally:
         server.close()
+
+
+@pytest.mark.parametrize("release", ["2023.11", "2026.08"])
+def test_arming_over_the_platform_port(release):
+    """platformservice.c: [1, do_arm] -> [1, success, is armed]. Disarmed, the supervisor leaves ReadyToFly
+    and the high-level commander refuses a take-off (EBUSY); armed again, the vehicle takes off."""
+    server = Server(1, port=TEST_PORT, release=release).start()
+    client = RawClient(server)
+    takeoff = struct.pack("<BBff?f", 7, 0, 0.5, 0.0, False, 1.0)
+    try:
+        assert client.ask(13, 0, b"\x01\x00", ms=100) == [(13, 0, b"\x01\x01\x00")]
+        client.ask(8, 0, takeoff, ms=1500)
+        assert server.vehicles[0].plant.z == 0.0
+        assert "refused: EBUSY" in server.endpoints[0].console.lines[-1]
+        assert client.ask(13, 0, b"\x01\x01", ms=300) == [(13, 0, b"\x01\x01\x01")]
+        client.ask(8, 0, takeoff, ms=2500)
+        assert server.vehicles[0].plant.z == pytest.approx(0.5, abs=0.05)
+    finally:
+        client.close()
+        server.close()
