@@ -11,18 +11,20 @@ read-only), GET_EXTENDED_TYPE 2 (v1, answer [2, id16, ext] or [2, id16, PARAM_NO
 GET_EXTENDED_TYPE_V2 7 ([7, id16, 0, ext] or [7, id16, ENOENT]), PERSISTENT_STORE 3, GET_STATE 4, CLEAR 5,
 GET_DEFAULT_VALUE 6 / V2 8. Protocol 7 (2023.11) has no V2 misc commands: they get no answer there.
 
-A write to a twin parameter goes to Stabilizer.set_param, as a Crazyflie client's write goes to the firmware's
-variable; the twin refuses values it cannot fly (not finite, a uint16 out of range after the C conversion
-cannot happen), and then the answer carries the value still in force. Persistent storage lasts as long as the
-server: there is no EEPROM.
+A write goes to the twin (crazyflie_twin.firmware_names.write_param: Stabilizer.set_param, or the high-level
+commander's, the RPYT decoder's or the supervisor's attribute), as a client's write goes to the firmware's
+variable; the twin refuses values it cannot fly (NaN), and then the answer carries the value still in force.
+Parameters the twin does not model are stored here and noted on the console. Persistent storage lasts as
+long as the server: there is no EEPROM.
 """
 
 from __future__ import annotations
 
 import errno
-import math
 import struct
 from collections.abc import Callable
+
+from crazyflie_twin import firmware_names as names
 
 from . import crtp
 from .console import Console
@@ -43,18 +45,18 @@ class ParamService:
         self, vehicle: Vehicle, send: Callable[[int, int, bytes], None], console: Console, protocol: int
     ) -> None:
         self.vehicle, self.send, self.console, self.protocol = vehicle, send, console, protocol
-        self.entries: tuple[ParamEntry, ...] = param_table(vehicle.release)
+        self.entries: tuple[ParamEntry, ...] = param_table(vehicle.release, vehicle.controller)
         self.by_name = {e.full_name: i for i, e in enumerate(self.entries)}
-        self.stored: dict[str, float] = {e.full_name: e.default for e in self.entries if not e.twin}
+        self.stored: dict[str, float] = {e.full_name: e.default for e in self.entries if e.stored}
         self.persisted: dict[str, float] = {}
         self.crc = toc_crc([(e.type_byte, e.group, e.name) for e in self.entries])
 
     # -- values --------------------------------------------------------------------------------------------
 
     def value(self, entry: ParamEntry) -> float:
-        if entry.twin:
-            return self.vehicle.controller.params[entry.full_name]
-        return self.stored[entry.full_name]
+        if entry.stored:
+            return self.stored[entry.full_name]
+        return names.read_param(self.vehicle.controller, entry.key)
 
     def pack(self, entry: ParamEntry, value: float) -> bytes:
         return struct.pack(STRUCT[entry.ctype], clamp_to_type(entry.ctype, value))
@@ -65,17 +67,15 @@ class ParamService:
         size = struct.calcsize(fmt)
         (value,) = struct.unpack(fmt, raw[:size].ljust(size, b"\0"))
         name = entry.full_name
-        if entry.twin:
-            try:
-                self.vehicle.controller.set_param(name, value)
-            except ValueError as exc:
-                self.console.say(f"param {name}: refused {value!r}: {exc}")
+        if entry.stored:
+            self.stored[name] = value
+            if entry.note:
+                self.console.note_once(f"param:{name}", f"param {name} = {value:g}: {entry.note}", now_ms)
             return
-        self.stored[name] = value
-        if name == "pm.lowVoltage" and math.isfinite(value):
-            self.vehicle.low_voltage = value
-        if entry.note:
-            self.console.note_once(f"param:{name}", f"param {name} = {value:g}: {entry.note}", now_ms)
+        try:
+            names.write_param(self.vehicle.controller, entry.key, value)
+        except (ValueError, OverflowError) as exc:
+            self.console.say(f"param {name}: refused {value!r}: {exc}")
 
     # -- packets -------------------------------------------------------------------------------------------
 

@@ -61,7 +61,6 @@ class Vehicle:
         self._started = False
         self.stopped = ""  # why the vehicle stopped ticking (divergence, model error), or ""
         self._v_prev = (self.plant.vx, self.plant.vy, self.plant.vz)
-        self.low_voltage = 3.2  # pm.lowVoltage
 
     # -- commands ------------------------------------------------------------------------------------------
 
@@ -132,11 +131,6 @@ class Vehicle:
         by = ay + w * ty + (z * tx - x * tz)
         bz = az + w * tz + (x * ty - y * tx)
         return bx / G, by / G, bz / G
-
-    @property
-    def pm_state(self) -> int:
-        """pm.state: 0 on battery, 3 low power once the voltage is below pm.lowVoltage (no charger here)."""
-        return 3 if self.plant.vbat < self.low_voltage else 0
 
     def supervisor_bits(self) -> int:
         """The supervisor's info bitfield (supervisor.info; crtp_supervisor.md's bits)."""

@@ -1,4 +1,4 @@
-"""The five-line cflib script of docs/SERVE.md (and the README) flies as it says: take off, go to
+"""The six-line cflib script of docs/SERVE.md (and the README) flies as it says: take off, go to
 (0.5, 0.5, 0.5) m, land."""
 
 from __future__ import annotations
@@ -19,13 +19,13 @@ DOC = Path(__file__).resolve().parents[2] / "docs" / "SERVE.md"
 
 def _script() -> str:
     text = DOC.read_text()
-    start = text.index("a five-line script")
+    start = text.index("a six-line script")
     return re.search(r"```python\n(.*?)```", text[start:], re.S).group(1)
 
 
-def test_the_five_line_script_is_five_lines_and_flies(realtime):
+def test_the_six_line_script_is_six_lines_and_flies(realtime):
     script = _script()
-    assert len(script.strip().splitlines()) == 5
+    assert len([line for line in script.splitlines() if line.strip()]) == 6
     server = realtime(speed=2.0)
     path: list[tuple[float, float, float]] = []
     done = threading.Event()
