@@ -103,11 +103,19 @@ _NOTES = {
 }
 _NOT_MODELLED = "not modelled by the twin: stored, no effect"
 
-# deck drivers: PARAM_ADD_CORE(PARAM_UINT8 | PARAM_RONLY, bc<Deck>, &isInit), 0 when the deck is absent. No
-# deck is modelled; these are the decks whose flag the Crazyflie client reads when it connects (a missing
-# one raises inside its callbacks and stalls cflib's parameter reads).
-DECKS = ("bcAI", "bcColorLedBot", "bcColorLedTop", "bcFlow", "bcFlow2", "bcLedRing", "bcLighthouse4",
-         "bcLoco", "bcMultiranger", "bcUSD", "bcZRanger", "bcZRanger2")  # fmt: skip
+# deck drivers: PARAM_ADD_CORE(PARAM_UINT8 | PARAM_RONLY, bc<Deck>, &isInit), 0 when the deck is absent: every
+# flag the release's deck drivers declare (src/deck/drivers). No deck is modelled, but clients read these
+# (the Crazyflie client's tabs do when it connects; a missing one raises inside its callbacks and stalls
+# cflib's parameter reads).
+_DECKS_2023 = ("bcAI", "bcActiveMarker", "bcBigQuad", "bcBuzzer", "bcCPPM", "bcDWM1000", "bcFlapperDeck",
+               "bcFlow", "bcFlow2", "bcGTGPS", "bcLedRing", "bcLhTester", "bcLighthouse4", "bcLoco",
+               "bcMultiranger", "bcOA", "bcUSD", "bcZRanger", "bcZRanger2")  # fmt: skip
+_NEW_IN_2026 = ("bcACS37800", "bcCam", "bcCamLink", "bcColorLedBot", "bcColorLedTop", "bcLoadcell", "bcServo")
+_DECKS_2026 = tuple(sorted((*_DECKS_2023, *_NEW_IN_2026), key=str.lower))
+
+
+def decks(release: str) -> tuple[str, ...]:
+    return _DECKS_2023 if release == "2023.11" else _DECKS_2026
 
 
 def param_table(release: str, stabilizer: Any) -> tuple[ParamEntry, ...]:
@@ -133,7 +141,7 @@ def param_table(release: str, stabilizer: Any) -> tuple[ParamEntry, ...]:
                 note=_NOTES.get(full, _NOT_MODELLED) if e.key == "unmodelled" else "",
             )  # fmt: skip
         )
-    out += [ParamEntry("deck", d, "uint8", "deck", 0, core=True, readonly=True) for d in DECKS]
+    out += [ParamEntry("deck", d, "uint8", "deck", 0, core=True, readonly=True) for d in decks(release)]
     return tuple(out)
 
 
