@@ -98,6 +98,9 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
         )
     get_profile(release)
     check_parameters(controller)
+    from crazyflie_plant.params import params_for_preset
+
+    params_for_preset(preset or "best", **plant_params)  # a bad preset or value is named once, here
     if not (args.speed > 0 and math.isfinite(args.speed)):
         raise ValueError(f"--speed must be a positive number, got {args.speed}")
     return {

@@ -57,6 +57,7 @@ def test_cli_serves_for_a_duration_and_records(tmp_path, capsys):
         (["--release", "seed-simulink"], "not a firmware"),
         (["--release", "1999.01"], "unknown release"),
         (["--controller-param", "posCtlPid.nope=1"], "unknown controller parameter"),
+        (["--preset", "nope", "--count", "5"], "unknown plant preset 'nope'"),
     ],
 )
 def test_cli_bad_arguments_are_named(args, message, capsys):
