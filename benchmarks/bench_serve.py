@@ -47,9 +47,9 @@ class _TimedServer(Server):
 
             endpoint.commander.generic = tagged
 
-    def step(self, ms: int = 1) -> None:
-        self.tick_wall[self.now_ms] = time.perf_counter()
-        super().step(ms)
+    def _advance(self, ms: int) -> None:
+        self.tick_wall[self.now_ms] = time.perf_counter()  # run() advances one tick at a time
+        super()._advance(ms)
 
 
 def _worker(count: int, port: int, first: int, preset: str, seconds: float, out) -> None:

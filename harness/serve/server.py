@@ -183,13 +183,16 @@ class Server:
         # the twin's float32 may overflow to inf as the firmware's does (a planner fed extreme values):
         # numpy's warnings about it are not the user's business
         with self._lock, np.errstate(**QUIET_FLOATS):
-            for _ in range(ms):
-                if self._sockets:
-                    self.poll()
-                now = self.now_ms
-                for endpoint in self.endpoints:
-                    endpoint.tick(now)
-                self.now_ms = now + 1
+            self._advance(ms)
+
+    def _advance(self, ms: int) -> None:
+        for _ in range(ms):
+            if self._sockets:
+                self.poll()
+            now = self.now_ms
+            for endpoint in self.endpoints:
+                endpoint.tick(now)
+            self.now_ms = now + 1
 
     def run(self, speed: float = 1.0, duration_s: float | None = None) -> None:
         """Tick paced to the wall clock until stop() (or duration_s of simulated time)."""
@@ -201,21 +204,24 @@ class Server:
         selector = self._selector
         wall0, sim0 = time.perf_counter(), self.now_ms
         keep = self.lateness_s.append if self.keep_lateness else None
-        while not self._stop.is_set() and (end_ms is None or self.now_ms < end_ms):
-            due = wall0 + (self.now_ms - sim0) * tick_s
-            wait = due - time.perf_counter()
-            if wait > 0:
-                if selector.select(wait):
-                    with self._lock, np.errstate(**QUIET_FLOATS):
-                        self.poll()
-                continue
-            if keep is not None:
-                keep(-wait)
-            if -wait > RESYNC_AFTER_S:
-                self.resyncs += 1
-                LOG.warning("the server is %.2f s behind the wall clock: slower than real time", -wait)
-                wall0, sim0 = time.perf_counter(), self.now_ms
-            self.step(1)
+        lock = self._lock
+        with np.errstate(**QUIET_FLOATS):  # once for the run: 5 us a tick otherwise
+            while not self._stop.is_set() and (end_ms is None or self.now_ms < end_ms):
+                due = wall0 + (self.now_ms - sim0) * tick_s
+                wait = due - time.perf_counter()
+                if wait > 0:
+                    if selector.select(wait):
+                        with lock:
+                            self.poll()
+                    continue
+                if keep is not None:
+                    keep(-wait)
+                if -wait > RESYNC_AFTER_S:
+                    self.resyncs += 1
+                    LOG.warning("the server is %.2f s behind the wall clock: slower than real time", -wait)
+                    wall0, sim0 = time.perf_counter(), self.now_ms
+                with lock:
+                    self._advance(1)
 
     def start_thread(self, speed: float = 1.0) -> Server:
         """run() in a daemon thread; stop() ends it."""
