@@ -106,11 +106,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
             duration = float(read_result(args.setpoints)["t_s"][-1])
     if not (args.plant or args.controller or args.mapping):
         _check_model_choices(plant_params, ctrl_params)
+    if args.rrd:
+        from harness.view.sdk import rerun
+
+        rerun()  # the optional extra, checked before the flight
     with interrupt.stop_requests():
         result = _fly(args, setpoints, duration, plant_params, ctrl_params)
     written = result.meta.get("output", args.out)
     kind = "" if result.ok else "partial output "
     print(f"wrote {kind}{written} ({len(result.data)} samples, {result.wall_s:.1f} s wall)")
+    if args.rrd and len(result.data):
+        from harness.view.recording import write_run_recording
+
+        print(f"wrote {write_run_recording(result, written)}")
     if result.status == "interrupted":
         print(f"cfsim: run {result.message}", file=sys.stderr)
         return interrupt.EXIT_STATUS
@@ -169,6 +177,7 @@ def _fly(
 def _cmd_validate(args: argparse.Namespace) -> int:
     from harness.files import check_output_dir
     from harness.validation.configurations import DEFAULT_CONFIGURATIONS
+    from harness.validation.recording import RECORDING
     from harness.validation.runs import DEFAULT_LOG, run_validations
     from harness.validation.tables import render
 
@@ -179,6 +188,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
         names = [*(names or DEFAULT_CONFIGURATIONS), add_params_configuration(args.params, fitted)]
     check_output_dir(args.out, "--out")
+    if args.rrd:
+        from harness.view.sdk import rerun
+
+        rerun()  # the optional extra, checked before the flights
     flights = run_validations(
         args.log or [str(DEFAULT_LOG)],
         out_dir=args.out,
@@ -190,13 +203,15 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         pwm_source=args.pwm_source,
         fmu_dir=args.fmu_dir,
         start=args.start,
+        rrd=args.rrd,
     )
     for metrics in flights:
         if len(flights) > 1:
             print(f"\n{metrics.flight.get('name', metrics.log)} ({metrics.start.get('protocol')} start)")
         print(render(metrics))
     wall = sum(m.wall_s_total for m in flights)
-    print(f"\nwall time {wall:.1f} s; results in {args.out}/ (report.md, report.html, metrics.json)")
+    extra = f", {RECORDING}" if args.rrd else ""
+    print(f"\nwall time {wall:.1f} s; results in {args.out}/ (report.md, report.html, metrics.json{extra})")
     if any(m.interrupted for m in flights):
         print("cfsim: interrupted; metrics.json and the report cover the configurations that finished")
         return 130
@@ -302,6 +317,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--params", help="params.json (cfsim identify): plant preset, values and release")
     p.add_argument("--out", default="results/run.csv", help="CSV to write (units in <out>.json)")
+    p.add_argument(
+        "--rrd", action="store_true", help="a rerun recording beside the CSV (<out>.rrd; extra 'view')"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_run)
 
@@ -349,6 +367,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="params.json (cfsim identify): adds a configuration 'params' beside the others (the five "
         "defaults, or the --config ones), so the fit and the defaults share one report",
     )
+    p.add_argument(
+        "--rrd", action="store_true", help="a rerun recording of the flights, flight.rrd (extra 'view')"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_validate)
 
@@ -365,6 +386,10 @@ def build_parser() -> argparse.ArgumentParser:
     from harness.sweep.cli import add_sweep_parser
 
     add_sweep_parser(sub)
+
+    from harness.view_command import add_view_parser
+
+    add_view_parser(sub)
     return parser
 
 

@@ -8,8 +8,8 @@ flight, `log` for any other unless --start says otherwise); simulated time equal
 10 ms from t = 0 to the log's last sample (the paper's flight: to 230.00 s, N = 23001), the sample at t being
 the plant output at t. Any log read_flight_log accepts works (the project's CSV, cfclient's block files, a
 cflib CSV); PWM, vbat, rates and velocities are scored or used when the log has them. Outputs (metrics.json,
-trajectories, figures, report.md, report.html) go to the directory the caller names; several logs get one
-sub-directory each and a summary report across them.
+trajectories, figures, report.md, report.html, with rrd=True flight.rrd) go to the directory the caller
+names; several logs get one sub-directory each and a summary report across them.
 """
 
 from __future__ import annotations
@@ -263,10 +263,12 @@ def _validate_into(
     figures: bool = True,
     fmu_dir: Path | str | None = None,
     start: str | None = None,
+    rrd: bool = False,
 ) -> ValidationMetrics:
     """One flight's validation, written into out_dir (a new, empty directory). log_path is one flight: a
     file, or a cfclient session's files or directory. duration_ms defaults to the log's own span; start to
-    `paper` for the paper's flight and to `log` for any other."""
+    `paper` for the paper's flight and to `log` for any other; rrd: a rerun recording of the flights too
+    (harness.validation.recording)."""
     names = list(names or DEFAULT_CONFIGURATIONS)
     unknown = [n for n in names if n not in CONFIGURATIONS]
     if unknown:
@@ -352,11 +354,15 @@ def _validate_into(
         interrupted=interrupted,
     )
     _write_json(out_dir / "metrics.json", metrics.to_json())
+    written = {n: out_dir / configs[n].trajectory if configs[n].trajectory else csvs[n] for n in names}
     if figures:
         from harness.validation.report import write_report
 
-        written = {n: out_dir / configs[n].trajectory if configs[n].trajectory else csvs[n] for n in names}
         write_report(metrics, written, log, out_dir)
+    if rrd:
+        from harness.validation.recording import RECORDING, write_validation_recording
+
+        write_validation_recording(written, log, out_dir / RECORDING, f"validation: {log.path.name}")
     return metrics
 
 
