@@ -2,13 +2,16 @@
 self-contained HTML page (every image inlined as a base64 data URI, no external file, opens offline).
 
 Blocks: ("h1" | "h2" | "h3", text), ("p", text), ("list", [items]), ("table", header, rows),
-("img", file name in the report's directory, caption). Text may hold `code` spans and **bold**.
+("img", file name in the report's directory, caption), ("replay", data, caption): the 3-D replay of
+harness.validation.replay, a canvas with play and scrub drawn by the page's own inlined script (no external
+resource; report.md points to report.html for it). Text may hold `code` spans and **bold**.
 """
 
 from __future__ import annotations
 
 import base64
 import html
+import json
 import re
 from pathlib import Path
 
@@ -33,6 +36,8 @@ def to_markdown(blocks: list[Block]) -> str:
             lines += ["| " + " | ".join(r) + " |" for r in rows] + [""]
         elif kind == "img":
             lines += [f"![{block[2]}]({block[1]})", ""]
+        elif kind == "replay":
+            lines += [f"{block[2]}: open report.html for the replay (play, scrub, drag to turn).", ""]
     return "\n".join(lines)
 
 
@@ -63,6 +68,8 @@ def to_html(blocks: list[Block], directory: Path, title: str) -> str:
                 f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(block[2])}">'
                 f"<figcaption>{caption}</figcaption></figure>"
             )
+        elif kind == "replay":
+            body.append(_replay(block[1], block[2]))
     style = (
         "body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em}"
         "table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}"
@@ -74,6 +81,25 @@ def to_html(blocks: list[Block], directory: Path, title: str) -> str:
         f"<title>{html.escape(title)}</title><style>{style}</style></head><body>\n"
         + "\n".join(body)
         + "\n</body></html>\n"
+    )
+
+
+def _replay(data: dict, caption: str) -> str:
+    """The replay's canvas and controls, its data as JSON and its script, all inline."""
+    from harness.validation.replay import script
+
+    # "</" would end the script element early inside the JSON; "<\/" is the same JSON string
+    payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    return (
+        '<figure class="replay" id="replay"><canvas id="replay-canvas" width="900" height="560" '
+        'style="border:1px solid #ccc;max-width:100%;cursor:grab"></canvas>'
+        '<div><button id="replay-play" type="button">play</button> '
+        '<input id="replay-time" type="range" min="0" value="0" step="1" style="width:60%"> '
+        '<select id="replay-speed"><option value="1">1×</option><option value="5" selected>5×</option>'
+        '<option value="20">20×</option></select> <span id="replay-clock"></span></div>'
+        f"<figcaption>{_inline(caption)}</figcaption></figure>\n"
+        f'<script type="application/json" id="replay-data">{payload}</script>\n'
+        f"<script>\n{script()}</script>"
     )
 
 

@@ -19,6 +19,7 @@ from harness.cosim.recorder import FlightResult, read_result
 from harness.validation import segments
 from harness.validation.html import write_both
 from harness.validation.metrics import LATE_FROM_S, RMSE_KEYS, ValidationMetrics
+from harness.validation.replay import VEHICLE_SCALE, replay_data
 from harness.validation.tables import COLUMNS, TITLES, table_rows
 
 _COLOURS = {
@@ -268,7 +269,9 @@ def pwm_offset_text(metrics: ValidationMetrics) -> str:
 _KEY_FIGURES = ("step_", "roll_during", "pitch_during", "path_3d")
 
 
-def report_blocks(metrics: ValidationMetrics, figures: list[tuple[str, str]]) -> list[tuple]:
+def report_blocks(
+    metrics: ValidationMetrics, figures: list[tuple[str, str]], replay: dict | None = None
+) -> list[tuple]:
     """The report: what was flown and the RMSE, then the figures a reader looks at first (steps, path),
     then the details (every table, the residual and PWM figures, the reader's notes)."""
     flight = metrics.flight
@@ -300,6 +303,12 @@ def report_blocks(metrics: ValidationMetrics, figures: list[tuple[str, str]]) ->
     blocks.append(("h2", "Step responses and path"))
     for fname, caption in key:
         blocks += [("h3", caption), ("img", fname, caption)]
+    if replay is not None:
+        caption = (
+            f"3-D replay of {name}: the logged flight and each configuration, vehicles drawn "
+            f"{VEHICLE_SCALE:g} times their size, the setpoint as a ring; drag to turn the view"
+        )
+        blocks += [("h3", "3-D replay"), ("replay", replay, caption)]
 
     blocks.append(("h2", "Details"))
     facts = [
@@ -366,7 +375,7 @@ def write_report(metrics: ValidationMetrics, csvs: dict[str, Path], log: Table, 
     out_dir = Path(out_dir)
     results = {n: read_result(p) for n, p in csvs.items() if Path(p).exists()}
     figures = make_figures(results, log, out_dir, metrics.flight.get("name", metrics.log))
-    blocks = report_blocks(metrics, figures)
+    blocks = report_blocks(metrics, figures, replay_data(results, log, _COLOURS))
     md, _ = write_both(blocks, out_dir, blocks[0][1])
     return md
 
