@@ -34,6 +34,10 @@ def add_sweep_parser(sub: argparse._SubParsersAction) -> None:
         help="batched: flights per batch (default 1024, fewer when a batch's samples would pass 2 GiB)",
     )  # fmt: skip
     p.add_argument("--keep-trajectories", action="store_true", help="keep each flight's CSV in DIR")
+    p.add_argument(
+        "--rrd", action="store_true",
+        help="with --keep-trajectories: a rerun recording of every kept flight, DIR/sweep.rrd (extra 'view')",
+    )  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--metric", help="report: the metric of the heat map and the worst-case ranking")
     p.add_argument("--top", type=int, default=10, help="report: how many worst cases to list (10)")
@@ -59,6 +63,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from harness.sweep import run_sweep
 
     check_output_dir(args.out, "--out")
+    if args.rrd:
+        if not args.keep_trajectories:
+            raise ValueError("--rrd records the kept flights: give --keep-trajectories as well")
+        from harness.view.sdk import rerun
+
+        rerun()  # the optional extra, checked before the flights
 
     # the options keep run_sweep's names, so they pass straight through
     options = {
@@ -69,4 +79,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     counts = table["status"].value_counts().to_dict() if len(table) else {}
     summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
     print(f"{len(table)} flights in {args.out}/results.parquet ({summary or 'none'})")
+    if args.rrd:
+        from pathlib import Path
+
+        from harness.sweep.recording import recording_from_sweep
+
+        print(f"wrote {recording_from_sweep(Path(args.out))}")
     return 0  # a flight that diverged or failed is a result (a row), not a failure of the sweep

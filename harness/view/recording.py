@@ -132,6 +132,35 @@ def residuals(sim: Track, log: Track) -> tuple[np.ndarray, dict[str, np.ndarray]
     return sim.t_s[i_sim], out
 
 
+def log_shape(rec: Any, base: str, name: str, colour: tuple[int, int, int]) -> None:
+    """The vehicle's static shape under base/body (posed by base/body's transform) and the trail's style:
+    the two diagonal arms, a heading arrow along body x, the four rotors with their spin, its centre."""
+    rr = rerun()
+    hubs = geometry.rotor_hubs_m()
+    rec.log(
+        f"{base}/body/frame",
+        rr.LineStrips3D([hubs[[0, 2]], hubs[[1, 3]]], colors=[colour], radii=[0.002]),
+        static=True,
+    )
+    rec.log(f"{base}/body/heading", rr.Arrows3D(vectors=[[0.06, 0.0, 0.0]], colors=[colour], radii=[0.002]),
+            static=True)  # fmt: skip
+    spins = geometry.rotor_spins()
+    rec.log(
+        f"{base}/body/rotors",
+        rr.LineStrips3D(
+            [geometry.rotor_circle(h) for h in hubs],
+            colors=[colour] * 4,
+            radii=[0.0015] * 4,
+            labels=[f"M{k + 1} {'ccw' if s > 0 else 'cw'}" for k, s in enumerate(spins)],
+            show_labels=False,
+        ),
+        static=True,
+    )
+    rec.log(f"{base}/body", rr.Points3D([[0.0, 0.0, 0.0]], colors=[colour], radii=[0.006], labels=[name]),
+            static=True)  # fmt: skip
+    rec.log(f"{base}/trail", rr.Points3D.from_fields(colors=[colour], radii=[0.0015]), static=True)
+
+
 def clipped(track: Track, t_end_s: float) -> Track:
     """The track's samples up to t_end_s (a log longer than the simulated span is shown over that span)."""
     keep = track.t_s <= t_end_s + 1e-9
@@ -175,41 +204,11 @@ class _Writer:
             indexes=time,
             columns=rr.Transform3D.columns(translation=track.position_m, quaternion=quats),
         )
-        hubs = geometry.rotor_hubs_m()
-        self.rec.log(
-            f"{base}/body/frame",
-            rr.LineStrips3D([hubs[[0, 2]], hubs[[1, 3]]], colors=[track.colour], radii=[0.002]),
-            static=True,
-        )
-        self.rec.log(
-            f"{base}/body/heading",
-            rr.Arrows3D(vectors=[[0.06, 0.0, 0.0]], colors=[track.colour], radii=[0.002]),
-            static=True,
-        )
-        spins = geometry.rotor_spins()
-        self.rec.log(
-            f"{base}/body/rotors",
-            rr.LineStrips3D(
-                [geometry.rotor_circle(h) for h in hubs],
-                colors=[track.colour] * 4,
-                radii=[0.0015] * 4,
-                labels=[f"M{k + 1} {'ccw' if s > 0 else 'cw'}" for k, s in enumerate(spins)],
-                show_labels=False,
-            ),
-            static=True,
-        )
-        self.rec.log(
-            f"{base}/body",
-            rr.Points3D([[0.0, 0.0, 0.0]], colors=[track.colour], radii=[0.006], labels=[track.name]),
-            static=True,
-        )
+        log_shape(self.rec, base, track.name, track.colour)
         self.rec.send_columns(
             f"{base}/trail",
             indexes=time,
             columns=rr.Points3D.columns(positions=track.position_m).partition([1] * len(track.t_s)),
-        )
-        self.rec.log(
-            f"{base}/trail", rr.Points3D.from_fields(colors=[track.colour], radii=[0.0015]), static=True
         )
         if track.status != "ok" and len(track.t_s):
             why = f"{track.name}: {track.status} at t = {track.t_s[-1]:.2f} s"
@@ -263,15 +262,23 @@ class _Writer:
                         "setpoint yaw (deg)", SETPOINT_COLOUR)  # fmt: skip
 
 
-def blueprint(tracks: Sequence[Track], with_residuals: bool) -> Any:
-    """The viewer's layout: the 3-D scene beside the time series, trails drawn up to the time cursor."""
+def blueprint(trail_paths: Sequence[str], with_residuals: bool, points: np.ndarray | None = None) -> Any:
+    """The viewer's layout: the 3-D scene beside the time series, the trails (world/<path>/trail) drawn up
+    to the time cursor; points (m, world), when given, place the camera."""
     rr = rerun()
     rrb = rr.blueprint
     trail_range = rr.VisibleTimeRange(
         TIMELINE, start=rr.TimeRangeBoundary.infinite(), end=rr.TimeRangeBoundary.cursor_relative()
     )
-    overrides = {f"world/{t.path}/trail": [trail_range] for t in tracks}
-    scene = rrb.Spatial3DView(name="3-D", origin="/world", overrides=overrides)
+    overrides = {f"world/{p}/trail": [trail_range] for p in trail_paths}
+    eye = None
+    if points is not None and len(points):
+        # south-east of the flights and above them, looking at where they spend most time (the median
+        # position: a hover, not the empty middle of a box of steps), far enough back to see the whole box
+        target = np.median(points, axis=0)
+        size = max(float(np.max(points.max(axis=0) - points.min(axis=0))), 0.5)
+        eye = rrb.EyeControls3D(position=target + size * np.array([-0.9, -0.9, 0.6]), look_target=target)
+    scene = rrb.Spatial3DView(name="3-D", origin="/world", overrides=overrides, eye_controls=eye)
     tabs = [rrb.TimeSeriesView(name=f"pwm {m}", origin=f"/plots/pwm/{m}") for m in ("m1", "m2", "m3", "m4")]
     tabs.append(rrb.TimeSeriesView(name="vbat", origin="/plots/vbat"))
     if with_residuals:
@@ -302,7 +309,9 @@ def write_recording(
     everything = [*tracks, *([log] if log is not None else [])]
     rec = rr.RecordingStream(APPLICATION_ID, send_properties=True)
     tmp = out.with_name(f".{out.name}.partial")
-    rec.save(tmp, default_blueprint=blueprint(everything, with_residuals=log is not None and plots))
+    points = np.concatenate([t.position_m for t in everything if len(t.t_s)] or [np.zeros((1, 3))])
+    layout = blueprint([t.path for t in everything], with_residuals=log is not None and plots, points=points)
+    rec.save(tmp, default_blueprint=layout)
     rec.send_recording_name(title)
     w = _Writer(rec)
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
