@@ -118,3 +118,30 @@ def test_the_replay_draws_scrubs_and_plays_in_headless_chromium(report, tmp_path
     assert inked > 2000  # the grid, the trails and two vehicles drawn
     assert scrubbed == 2.5 and span == DURATION_S  # frame 250 of a frame every 10 ms
     assert 0.0 < played <= DURATION_S  # playing moved the time on from 0
+
+
+def test_replay_frames_hold_the_setpoint_and_turn_the_yaw_the_short_way(monkeypatch):
+    """A log sampled every 0.3 s on a 0.1 s frame grid: the setpoint between two samples is the one last
+    set, not a blend; yaw from +170 to -170 deg passes through 180, not through 0."""
+    from harness.cosim.csvtable import Table
+    from harness.cosim.recorder import FlightResult
+    from harness.validation import replay
+
+    t = np.array([0.0, 0.3, 0.6, 0.9])
+    zeros = np.zeros(4)
+    log = Table(Path("log.csv"), {
+        "t_s": t, "x_m": zeros, "y_m": zeros, "z_m": zeros + 0.5, "roll_deg": zeros, "pitch_deg": zeros,
+        "yaw_deg": np.array([170.0, -170.0, -170.0, -170.0]),
+        "x_sp_m": np.array([0.0, 0.0, 1.0, 1.0]), "y_sp_m": zeros, "z_sp_m": zeros + 0.5,
+    })  # fmt: skip
+    columns = ["t_s", "x", "y", "z", "roll", "pitch", "yaw"]
+    sim = FlightResult(
+        columns, {}, np.column_stack([t, zeros, zeros, zeros + 0.5, zeros, zeros, zeros]), "ok"
+    )
+    monkeypatch.setattr(replay, "MAX_FRAMES", 10)  # 0.9 s in at most 10 frames: one every 0.1 s
+    data = replay.replay_data({"best": sim}, log, {})
+    assert data["dt"] == 0.1 and data["n"] == 10
+    assert data["setpoint"]["x"] == [0.0] * 6 + [1.0] * 4  # the step at 0.6 s, held from there
+    logged = next(tr for tr in data["tracks"] if tr["name"] == "flight log")
+    heading = np.degrees(np.arctan2([e[1] for e in logged["ex"]], [e[0] for e in logged["ex"]]))
+    assert abs(heading[1]) > 170.0 and abs(heading[2]) > 170.0  # at 0.1 and 0.2 s: near ±180, not near 0
