@@ -23,7 +23,7 @@ import numpy as np
 
 from harness.files import check_output_file
 from harness.view import geometry
-from harness.view.recording import PALETTE, SETPOINT_COLOUR, TIMELINE, blueprint, log_shape
+from harness.view.recording import PALETTE, SETPOINT_COLOUR, TIMELINE, blueprint, entity_part, log_shape
 from harness.view.sdk import rerun
 
 REQUIRED = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -90,7 +90,7 @@ class LiveView:
             return
         vehicle["last_t"] = t_s
         rr = self._rr
-        base = vehicle["base"]
+        base, key = vehicle["base"], vehicle["key"]
         position = [float(state["x"]), float(state["y"]), float(state["z"])]
         q = geometry.quaternions_xyzw(float(state["roll"]), float(state["pitch"]), float(state["yaw"]))
         for rec in self._streams:
@@ -98,31 +98,32 @@ class LiveView:
             rec.log(f"{base}/body", rr.Transform3D(translation=position, quaternion=np.asarray(q)))
             rec.log(f"{base}/trail", rr.Points3D([position]))
             for axis, value in zip("xyz", position, strict=True):
-                rec.log(f"plots/position/{axis}/{name}", rr.Scalars(value))
+                rec.log(f"plots/position/{axis}/{key}", rr.Scalars(value))
             for axis in ("roll", "pitch", "yaw"):
-                rec.log(f"plots/attitude/{axis}/{name}", rr.Scalars(math.degrees(float(state[axis]))))
+                rec.log(f"plots/attitude/{axis}/{key}", rr.Scalars(math.degrees(float(state[axis]))))
             for k in range(1, 5):
                 if f"m{k}" in state:
-                    rec.log(f"plots/pwm/m{k}/{name}", rr.Scalars(float(state[f"m{k}"])))
+                    rec.log(f"plots/pwm/m{k}/{key}", rr.Scalars(float(state[f"m{k}"])))
             if "vbat" in state:
-                rec.log(f"plots/vbat/{name}", rr.Scalars(float(state["vbat"])))
+                rec.log(f"plots/vbat/{key}", rr.Scalars(float(state["vbat"])))
             if all(f"{a}_sp" in state for a in "xyz"):
                 setpoint = [float(state[f"{a}_sp"]) for a in "xyz"]
-                rec.log(f"world/serve/{name}/setpoint", rr.Points3D([setpoint]))
+                rec.log(f"world/serve/{key}/setpoint", rr.Points3D([setpoint]))
                 for axis, value in zip("xyz", setpoint, strict=True):
-                    rec.log(f"plots/position/{axis}/{name}_setpoint", rr.Scalars(value))
+                    rec.log(f"plots/position/{axis}/{key}_setpoint", rr.Scalars(value))
             if "yaw_sp" in state:
                 rec.log(
-                    f"plots/attitude/yaw/{name}_setpoint", rr.Scalars(math.degrees(float(state["yaw_sp"])))
+                    f"plots/attitude/yaw/{key}_setpoint", rr.Scalars(math.degrees(float(state["yaw_sp"])))
                 )
 
     def _add(self, name: str) -> dict[str, Any]:
         """A vehicle seen for the first time: its shape, its series' styles, and a layout that trails it."""
         rr = self._rr
         colour = PALETTE[len(self._vehicles) % len(PALETTE)]
-        vehicle = {"base": f"world/serve/{name}", "colour": colour, "last_t": -math.inf}
+        key = entity_part(name)
+        vehicle = {"base": f"world/serve/{key}", "key": key, "colour": colour, "last_t": -math.inf}
         self._vehicles[name] = vehicle
-        layout = blueprint([f"serve/{n}" for n in self._vehicles], with_residuals=False)
+        layout = blueprint([f"serve/{v['key']}" for v in self._vehicles.values()], with_residuals=False)
         for rec in self._streams:
             log_shape(rec, vehicle["base"], name, colour)
             setpoint_style = rr.Points3D.from_fields(colors=[SETPOINT_COLOUR], radii=[0.01])
@@ -131,7 +132,7 @@ class LiveView:
             series += [f"pwm/m{k}" for k in range(1, 5)] + ["vbat"]
             for s in series:
                 rec.log(
-                    f"plots/{s}/{name}", rr.SeriesLines(colors=[colour], names=[f"{name} {s}"]), static=True
+                    f"plots/{s}/{key}", rr.SeriesLines(colors=[colour], names=[f"{name} {s}"]), static=True
                 )
             rec.send_blueprint(layout)
         return vehicle

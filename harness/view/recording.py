@@ -65,6 +65,11 @@ class Track:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
+def entity_part(name: str) -> str:
+    """A name as one part of an entity path (a space or a slash in it escaped, as rerun spells them)."""
+    return rerun().escape_entity_path_part(name)
+
+
 def _columns(source: Any, names: Sequence[str]) -> np.ndarray | None:
     if not all(n in source for n in names):
         return None
@@ -85,7 +90,7 @@ def track_from_result(
     table = {c: result[c] for c in result.columns}
     return Track(
         name=name,
-        path=path or f"sim/{name}",
+        path=path or f"sim/{entity_part(name)}",
         t_s=table["t_s"],
         position_m=_columns(table, _POSITION),
         rpy_rad=_columns(table, _ATTITUDE),
@@ -221,25 +226,24 @@ class _Writer:
             )
 
     def plots(self, track: Track, log: Track | None) -> None:
+        key = entity_part(track.name)
         for k, axis in enumerate(_POSITION):
-            self.series(f"plots/position/{axis}/{track.name}", track.t_s, track.position_m[:, k],
+            self.series(f"plots/position/{axis}/{key}", track.t_s, track.position_m[:, k],
                         f"{track.name} {axis} (m)", track.colour)  # fmt: skip
         for k, axis in enumerate(_ATTITUDE):
-            self.series(f"plots/attitude/{axis}/{track.name}", track.t_s, np.degrees(track.rpy_rad[:, k]),
+            self.series(f"plots/attitude/{axis}/{key}", track.t_s, np.degrees(track.rpy_rad[:, k]),
                         f"{track.name} {axis} (deg)", track.colour)  # fmt: skip
         if track.pwm is not None:
             for k in range(4):
-                self.series(f"plots/pwm/m{k + 1}/{track.name}", track.t_s, track.pwm[:, k],
+                self.series(f"plots/pwm/m{k + 1}/{key}", track.t_s, track.pwm[:, k],
                             f"{track.name} m{k + 1} (counts)", track.colour)  # fmt: skip
         if track.vbat_v is not None:
-            self.series(
-                f"plots/vbat/{track.name}", track.t_s, track.vbat_v, f"{track.name} vbat (V)", track.colour
-            )
+            self.series(f"plots/vbat/{key}", track.t_s, track.vbat_v, f"{track.name} vbat (V)", track.colour)
         if log is not None and track is not log:
             t, err = residuals(track, log)
             for axis, values in err.items():
                 unit = "cm" if axis in _POSITION else "deg"
-                self.series(f"plots/residual/{axis}/{track.name}", t, values,
+                self.series(f"plots/residual/{axis}/{key}", t, values,
                             f"{track.name} {axis} − log ({unit})", track.colour)  # fmt: skip
 
     def setpoint(self, track: Track) -> None:

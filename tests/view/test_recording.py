@@ -188,3 +188,11 @@ def test_bad_inputs_to_cfsim_view_are_named(tmp_path, capsys):
         assert cli.main(argv) == 2
         assert words in capsys.readouterr().err
     assert not list(tmp_path.rglob("*.rrd"))
+
+
+def test_a_trajectory_whose_name_has_a_space_is_one_entity(validated, tmp_path):
+    csv = tmp_path / "my flight.csv"
+    csv.write_text((validated / "trajectory_best.csv").read_text())
+    assert cli.main(["view", str(csv)]) == 0
+    entities = _read(tmp_path / "my flight.rrd")
+    assert "/world/sim/my\\ flight/body" in entities and "/plots/position/z/my\\ flight" in entities
