@@ -22,18 +22,22 @@ def _rgb(name: str | None, fallback: tuple[int, int, int]) -> tuple[int, int, in
     return round(255 * r), round(255 * g), round(255 * b)
 
 
-def write_validation_recording(csvs: dict[str, Path], log: Table | None, out: Path, title: str) -> Path:
-    """The configurations' trajectories (name -> CSV) and the log as one recording at `out`."""
+def write_validation_recording(
+    csvs: dict[str, Path], log: Table | None, out: Path, title: str
+) -> Path | None:
+    """The configurations' trajectories (name -> CSV) and the log as one recording at `out`; None, and no
+    file, when no configuration recorded a sample (a run interrupted at its start)."""
     from harness.validation.report import _COLOURS
     from harness.view.recording import PALETTE, track_from_log, track_from_result, write_recording
 
     tracks = []
     for k, (name, csv) in enumerate(csvs.items()):
-        if Path(csv).is_file():
+        result = read_result(csv) if Path(csv).is_file() else None
+        if result is not None and len(result.data):
             colour = _rgb(_COLOURS.get(name), PALETTE[k % len(PALETTE)])
-            tracks.append(track_from_result(read_result(csv), name, colour=colour))
+            tracks.append(track_from_result(result, name, colour=colour))
     if not tracks:
-        raise ValueError(f"{out.parent}: no trajectory CSV to record")
+        return None
     return write_recording(out, tracks, track_from_log(log) if log is not None else None, title=title)
 
 
@@ -58,4 +62,7 @@ def recording_from_directory(directory: Path, log_paths: list[str] | None, out: 
     else:
         log = None
     name = metrics.get("flight", {}).get("name", metrics.get("log", directory.name))
-    return write_validation_recording(csvs, log, out or directory / RECORDING, f"validation: {name}")
+    written = write_validation_recording(csvs, log, out or directory / RECORDING, f"validation: {name}")
+    if written is None:
+        raise ValueError(f"{directory}: no configuration's trajectory has a sample to record")
+    return written

@@ -196,3 +196,13 @@ def test_a_trajectory_whose_name_has_a_space_is_one_entity(validated, tmp_path):
     assert cli.main(["view", str(csv)]) == 0
     entities = _read(tmp_path / "my flight.rrd")
     assert "/world/sim/my\\ flight/body" in entities and "/plots/position/z/my\\ flight" in entities
+
+
+def test_a_validation_with_no_sample_recorded_writes_no_recording_and_keeps_its_output(tmp_path):
+    """A run interrupted before its first sample: the recording is left out, the rest of the run stands."""
+    from harness.validation.recording import write_validation_recording
+
+    empty = tmp_path / "trajectory_best.csv"
+    empty.write_text("t_s,x,y,z,roll,pitch,yaw\n")
+    assert write_validation_recording({"best": empty}, None, tmp_path / "flight.rrd", "t") is None
+    assert not (tmp_path / "flight.rrd").exists()
