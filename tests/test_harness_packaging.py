@@ -64,5 +64,6 @@ def test_the_wheel_carries_every_run_time_file(tmp_path):
     for model in ("crazyflie_plant", "crazyflie_twin"):
         expected += [f"{model}/{p.name}" for p in (REPO / "fmu_src" / model).glob("*.py")]
     expected += [f"benchmarks/floor_fmus/{p.name}" for p in (REPO / "benchmarks" / "floor_fmus").glob("*.py")]
+    expected.append("harness/validation/replay.js")  # the report's replay reads it at run time
     missing = sorted(set(expected) - names)
     assert not missing, f"not in the wheel: {missing}"
