@@ -17,6 +17,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from crazyflie_plant.params import PRESETS
+
 from .server import BASE_PORT, MAX_VEHICLES, Server
 
 
@@ -31,7 +33,7 @@ def add_serve_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--count", type=int, default=1, help=f"vehicles, 1..{MAX_VEHICLES} (default 1)")
     p.add_argument("--port", type=int, default=BASE_PORT, help=f"first UDP port (default {BASE_PORT})")
     p.add_argument("--release", default=None, help="firmware release of the twin (2023.11, 2026.08)")
-    p.add_argument("--preset", default=None, help="plant preset (paper-simulink, paper-text, best)")
+    p.add_argument("--preset", default=None, help=f"plant preset ({', '.join(PRESETS)}; default best)")
     p.add_argument("--params", help="params.json (cfsim identify): plant preset, values and release")
     p.add_argument(
         "--controller-param", action="append", metavar="NAME=VALUE", help="controller parameter at boot"
@@ -48,6 +50,12 @@ def add_serve_parser(sub: argparse._SubParsersAction) -> None:
         "--workers",
         type=int,
         help="processes to share the vehicles (default: 1 up to 4 vehicles, else 2)",
+    )
+    p.add_argument(
+        "--view",
+        action="store_true",
+        help="stream the vehicles to a rerun web viewer on 127.0.0.1 (needs the extra: pip install "
+        "'crazyflie-fmi-twin[view]'); one process",
     )
     p.add_argument("--quiet", action="store_true", help="only warnings on stderr")
     p.set_defaults(func=run)
@@ -113,9 +121,17 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 
 def _serve(
     count: int, port: int, first_index: int, starts: list, options: dict, record: str | None,
-    speed: float, duration: float | None,
+    speed: float, duration: float | None, view: bool = False,
 ) -> int:  # fmt: skip
-    server = Server(count, port=port, starts=starts, record_dir=record, first_index=first_index, **options)
+    live = None
+    if view:
+        from harness.view.live import LiveView
+
+        live = LiveView(web=True)
+        logging.getLogger("harness.serve").warning("viewer: %s", live.url)
+    server = Server(
+        count, port=port, starts=starts, record_dir=record, first_index=first_index, view=live, **options
+    )
     # SIGTERM ends the server as Ctrl-C does (the recordings are finished); a background job ignores SIGINT
     signal.signal(signal.SIGTERM, _terminate)
     server.start()
@@ -162,8 +178,17 @@ def run(args: argparse.Namespace) -> int:
     logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr)
     workers = args.workers or (1 if args.count <= 4 else min(2, os.cpu_count() or 1))
     workers = max(1, min(workers, args.count))
+    if args.view:
+        if args.workers and args.workers > 1:
+            raise ValueError("--view streams from one process: give --workers 1 (or leave it out)")
+        from harness.view.sdk import rerun
+
+        rerun()  # without the extra: the install hint, before any port is bound
+        workers = 1
     if workers == 1:
-        return _serve(args.count, args.port, 0, starts, options, args.record, args.speed, args.duration)
+        return _serve(
+            args.count, args.port, 0, starts, options, args.record, args.speed, args.duration, args.view
+        )
     shares = [args.count // workers + (1 if w < args.count % workers else 0) for w in range(workers)]
     procs = []
     index = 0

@@ -45,6 +45,8 @@ RESYNC_AFTER_S = 0.5  # a pacer this far behind stops trying to catch up and say
 # the socket's buffer, and what overflows it is lost, as packets are lost over the radio)
 MAX_PER_POLL = 64
 QUIET_FLOATS = {"over": "ignore", "invalid": "ignore", "divide": "ignore"}
+VIEW_EVERY_MS = 20  # the live view draws 50 Hz; a call per vehicle and tick would cost the models' spare
+VIEW_PLANT = ("x", "y", "z", "roll", "pitch", "yaw", "vbat")
 
 
 class Server:
@@ -63,6 +65,7 @@ class Server:
         record_dir: str | Path | None = None,
         host: str = HOST,
         first_index: int = 0,
+        view: Any = None,
     ) -> None:
         if not 1 <= count <= MAX_VEHICLES:
             raise ValueError(f"--count must be 1..{MAX_VEHICLES}, got {count}")
@@ -76,6 +79,7 @@ class Server:
             starts = [(x, y + 0.5 * i, z, yaw) for i in range(count)]
         self.host, self.port, self.count, self.first_index = host, port, count, first_index
         self.now_ms = 0
+        self.view = view  # a harness.view.live.LiveView (cfsim serve --view), or None
         self.record_dir = Path(record_dir) if record_dir is not None else None
         self._command_files: list[Any] = []
         self.vehicles: list[Vehicle] = []
@@ -192,7 +196,16 @@ class Server:
             now = self.now_ms
             for endpoint in self.endpoints:
                 endpoint.tick(now)
+            if self.view is not None and now % VIEW_EVERY_MS == 0:
+                self._show(now)
             self.now_ms = now + 1
+
+    def _show(self, now_ms: int) -> None:
+        for i, vehicle in enumerate(self.vehicles):
+            plant, twin = vehicle.plant, vehicle.controller
+            state = {name: float(getattr(plant, name)) for name in VIEW_PLANT}
+            state.update({f"m{k}": float(getattr(twin, f"m{k}")) for k in range(1, 5)})
+            self.view.log_vehicle(f"cf{self.first_index + i}", now_ms / 1000.0, state)
 
     def run(self, speed: float = 1.0, duration_s: float | None = None) -> None:
         """Tick paced to the wall clock until stop() (or duration_s of simulated time)."""
@@ -249,6 +262,8 @@ class Server:
         for fh in self._command_files:
             fh.close()
         self._command_files = []
+        if self.view is not None:
+            self.view.close()
         wall = time.perf_counter() - self.wall_start
         for i, vehicle in enumerate(self.vehicles):
             if vehicle.recorder is not None:
