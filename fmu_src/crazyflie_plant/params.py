@@ -270,6 +270,15 @@ def effects_on(params: PlantParams) -> bool:
     return params.battery == "ocv-ir" or any(getattr(params, n) != v for n, v in EFFECTS_OFF.items())
 
 
+# The physical ranges validate() enforces (cfsim identify keeps its fits inside them as well).
+POSITIVE_FIELDS = ("mass", "d", "k_t", "v_nominal", "dt_max", "rpm_per_pwm")
+NONNEGATIVE_FIELDS = (
+    "k_q", "g", "tau_motor", "rpm_offset", "j_rotor", "k_aero_xy", "k_aero_z", "drag_scale", "cda", "rho_air",
+    "thrust_to_torque", "motor_delay", "r_internal",
+    *(f"{kind}_scale_{i}" for kind in ("thrust", "torque") for i in range(1, 5)),
+)  # fmt: skip
+
+
 def validate(params: PlantParams) -> PlantParams:
     """Raise ValueError naming the first problem found; return params unchanged otherwise."""
     for name in FIELD_NAMES:
@@ -282,26 +291,10 @@ def validate(params: PlantParams) -> PlantParams:
                 raise ValueError(f"plant parameter {name} must be finite, got {value!r}")
         elif not isinstance(value, kind):
             raise ValueError(f"plant parameter {name} must be {kind.__name__}, got {value!r}")
-    positive = ("mass", "d", "k_t", "v_nominal", "dt_max", "rpm_per_pwm")
-    for name in positive:
+    for name in POSITIVE_FIELDS:
         if getattr(params, name) <= 0.0:
             raise ValueError(f"plant parameter {name} must be > 0, got {getattr(params, name)!r}")
-    for name in (
-        "k_q",
-        "g",
-        "tau_motor",
-        "rpm_offset",
-        "j_rotor",
-        "k_aero_xy",
-        "k_aero_z",
-        "drag_scale",
-        "cda",
-        "rho_air",
-        "thrust_to_torque",
-        "motor_delay",
-        "r_internal",
-        *(f"{kind}_scale_{i}" for kind in ("thrust", "torque") for i in range(1, 5)),
-    ):
+    for name in NONNEGATIVE_FIELDS:
         if getattr(params, name) < 0.0:
             raise ValueError(f"plant parameter {name} must be >= 0, got {getattr(params, name)!r}")
     if params.battery not in BATTERY_MODELS:

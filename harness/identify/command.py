@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "logs": [str(p) for p in args.logs],
         "fit": list(names),
-        "bounds": problem.bounds,
+        "bounds": {n: [b if np.isfinite(b) else None for b in lh] for n, lh in problem.bounds.items()},
         "start": start,
         "noise_floor": {f.name: dict(zip(f.columns, f.floors.tolist(), strict=True)) for f in flights},
         "standard_errors": result.se,

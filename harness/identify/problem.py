@@ -96,15 +96,32 @@ class Problem:
         unknown = sorted(set(self.bounds) - set(self.names))
         if unknown:
             raise ValueError(f"--bounds for parameter(s) not fitted: {', '.join(unknown)}")
+        self.bounds = self._physical_bounds(dict(self.bounds))
         base = params_for_preset(self.preset, **INITIAL_POSE)
         self.base_values = np.array([getattr(base, n) for n in self.names], dtype=float)
         self.consistent_inertia = base.j_rotor > 0.0 and base.j_rotor == rotor_inertia_from_lag(base)
         scales = []
         for name, value in zip(self.names, self.base_values, strict=True):
-            lo, hi = self.bounds.get(name, (None, None))
-            width = max(abs(lo or 0.0), abs(hi or 0.0))
+            ends = [abs(b) for b in self.bounds.get(name, ()) if np.isfinite(b)]
+            width = max(ends, default=0.0)
             scales.append(abs(value) if value != 0.0 else (width or 1.0))
         self.scales = np.array(scales)
+
+    def _physical_bounds(self, given: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
+        """--bounds within the plant's physical range (crazyflie_plant.params: no negative lag, drag or mass),
+        so that no step of the fit or of its Jacobian flies a plant the model refuses."""
+        from crazyflie_plant.params import NONNEGATIVE_FIELDS, POSITIVE_FIELDS
+
+        out = dict(given)
+        for name in self.names:
+            if name not in POSITIVE_FIELDS and name not in NONNEGATIVE_FIELDS:
+                continue
+            lo, hi = given.get(name, (-np.inf, np.inf))
+            floor = 0.0
+            if hi <= floor:
+                raise ValueError(f"--bounds {name}={lo:g}:{hi:g}: {name} cannot be negative")
+            out[name] = (max(lo, floor), hi)
+        return out
 
     # ------------------------------------------------------------------ θ <-> parameters
     def theta0(self) -> np.ndarray:

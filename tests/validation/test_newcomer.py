@@ -218,6 +218,20 @@ def test_identify_and_validate_choose_the_start_by_one_rule(sessions, tmp_path, 
     assert json.loads(out.read_text())["provenance"]["start"] == "log"
 
 
+def test_a_fit_stays_within_the_physical_range_of_its_parameters(sessions):
+    """A rotor lag or a drag scale below zero is no plant: the model refuses it, so the fit (and its
+    Jacobian's steps) must never ask for one, whatever --bounds says (a user's first fit ended with
+    'tau_motor must be >= 0' after all its flights)."""
+    from harness.identify.problem import Flight, Problem
+
+    flight = Flight.from_log(read_flight_log(sessions["pose-and-setpoint"]))
+    problem = Problem([flight], ("drag_scale", "tau_motor", "mass"), bounds={"tau_motor": (-1.0, 1.0)})
+    lo, hi = problem.theta_bounds()
+    assert lo.tolist() == [0.0, 0.0, 0.0] and hi[0] == np.inf and hi[1] * problem.scales[1] == 1.0
+    with pytest.raises(ValueError, match="tau_motor cannot be negative"):
+        Problem([flight], ("tau_motor",), bounds={"tau_motor": (-1.0, -0.5)})
+
+
 # 9 and 11 ------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     "option, message",
@@ -342,10 +356,9 @@ def test_the_own_flight_steps_run_end_to_end(sessions, tmp_path, kind, capsys):
     session = sessions[kind]
     work = tmp_path
     assert cli.main(["validate", "--log", str(session), "--out", str(work / "validation"), "--quiet"]) == 0
-    fit = work / "my.json"
-    assert (
-        cli.main(["identify", str(session), "--fit", "drag_scale", "--out", str(fit), "--max-nfev", "2"]) == 0
-    )
+    fit = work / "my.json"  # the README's fit: drag and lag
+    args = ["identify", str(session), "--fit", "drag_scale,tau_motor", "--out", str(fit), "--max-nfev", "2"]
+    assert cli.main(args) == 0
     assert cli.main(
         ["validate", "--log", str(session), "--params", str(fit), "--out", str(work / "with-fit"), "--quiet"]
     ) == 0  # fmt: skip
