@@ -268,8 +268,8 @@ class EffectsPlant(Plant):
             inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
             y[6:10] = qw * inv, qx * inv, qy * inv, qz * inv
             if has_ground and y[2] < 0.0:
-                pz, vx, vy, vz, wp, wq, wr, q = ground.touchdown(*y[6:10])
-                y[2:13] = pz, vx, vy, vz, *q, wp, wq, wr
+                pz, vx, vy, vz, wp, wq, wr, qw, qx, qy, qz = ground.touchdown(*y[6:10])
+                y[2:13] = pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr
                 on_ground = True
         (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
          self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,

@@ -9,11 +9,12 @@ below the floor, by construction.
 
 from __future__ import annotations
 
-from .rigid_body import Quat, level_keep_yaw
+import math
 
 
-def touchdown(
-    qw: float, qx: float, qy: float, qz: float
-) -> tuple[float, float, float, float, float, float, float, Quat]:
-    """(z, vx, vy, vz, p, q, r, quaternion) of a vehicle that has just hit the floor."""
-    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, level_keep_yaw(qw, qx, qy, qz)
+def touchdown(qw: float, qx: float, qy: float, qz: float) -> tuple[float, ...]:
+    """(z, vx, vy, vz, p, q, r, qw, qx, qy, qz) of a vehicle that has just hit the floor: at rest, level, the
+    yaw kept (rigid_body.quat_to_euler's yaw, then quat_from_yaw). A kernel (kernels.py): the batched engine
+    compiles this very function."""
+    yaw = math.atan2(2.0 * (qx * qy + qw * qz), 1.0 - 2.0 * (qy * qy + qz * qz))
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)

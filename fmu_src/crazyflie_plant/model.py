@@ -20,15 +20,16 @@ The hot path uses plain floats and closures only (no numpy): it runs once per 1 
 from __future__ import annotations
 
 import math
+from functools import partial
 
-from . import ground
+from . import ground, kernels
 from .battery import Battery, make_battery
 from .params import PlantParams, effects_on, params_for_preset, validate
 from .rigid_body import normalised, quat_exp_rate, quat_from_yaw, quat_mul, quat_to_euler
 from .rotors import PWM_MAX, RPM_TO_RAD_S
 from .rotors import body_wrench as _wrench
-from .rotors import lag_stages as _lag_stages
-from .rotors import yaw_sums as _against_spin
+
+_rk4_substep = kernels.rk4_substep
 
 OUTPUT_NAMES = (
     "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "roll", "pitch", "yaw",
@@ -109,36 +110,12 @@ class Plant:
         return make_battery(self.params.battery, self.params.v_constant)
 
     def _make_rates(self):
-        """The stage derivative (accelerations, q̇, ω̇) as a closure over the constant parameters."""
+        """The stage derivative (accelerations, q̇, ω̇) of the wrench, over the constant parameters."""
         p = self.params
-        ixx, iyy, izz, ixy, ixz, iyz = p.ixx, p.iyy, p.izz, p.ixy, p.ixz, p.iyz
         j11, j12, j13, j22, j23, j33 = _invert3(p.inertia())
-        inv_m = 1.0 / p.mass
-        g = p.g
-
-        def rates(f, tx, ty, tz, qw, qx, qy, qz, wp, wq, wr):
-            hx = ixx * wp + ixy * wq + ixz * wr
-            hy = ixy * wp + iyy * wq + iyz * wr
-            hz = ixz * wp + iyz * wq + izz * wr
-            ex = tx - (wq * hz - wr * hy)
-            ey = ty - (wr * hx - wp * hz)
-            ez = tz - (wp * hy - wq * hx)
-            # thrust along the body z axis of the normalised stage quaternion (RK4 stages leave |q| != 1)
-            fs = f * inv_m / (qw * qw + qx * qx + qy * qy + qz * qz)
-            return (
-                fs * 2.0 * (qx * qz + qw * qy),
-                fs * 2.0 * (qy * qz - qw * qx),
-                fs * (qw * qw - qx * qx - qy * qy + qz * qz) - g,
-                -0.5 * (qx * wp + qy * wq + qz * wr),
-                0.5 * (qw * wp + qy * wr - qz * wq),
-                0.5 * (qw * wq - qx * wr + qz * wp),
-                0.5 * (qw * wr + qx * wq - qy * wp),
-                j11 * ex + j12 * ey + j13 * ez,
-                j12 * ex + j22 * ey + j23 * ez,
-                j13 * ex + j23 * ey + j33 * ez,
-            )
-
-        return rates
+        inertia = (p.ixx, p.iyy, p.izz, p.ixy, p.ixz, p.iyz)
+        self._body = (*inertia, j11, j12, j13, j22, j23, j33, 1.0 / p.mass, p.g)
+        return partial(kernels.rates, self._body)
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -197,6 +174,8 @@ class Plant:
         kt = self._kt
         t1, t2, t3, t4 = kt * b1 * b1, kt * b2 * b2, kt * b3 * b3, kt * b4 * b4
         self._wrench0 = _wrench(t1, t2, t3, t4, b1 * b1, b2 * b2, b3 * b3, b4 * b4, 1.0, self._arm, self._kq)
+        _, _, kq, akt, weight, inv_tau, jr = self._step_constants
+        self._motors = (*self._wrench0, b1, b2, b3, b4, kt, kq, akt, weight, inv_tau, jr)
 
     # ------------------------------------------------------------------ stepping
     def do_step(self, t: float, h: float) -> None:
@@ -216,105 +195,23 @@ class Plant:
         self._update_outputs(t + h)
 
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
-        rates = self._rates
-        volt = self._volt
-        inv_vn, kt, kq, akt, weight, inv_tau, jr = self._step_constants
-        lag = self._lag
-        f0, tx0, ty0, tz0 = self._wrench0
-        b1, b2, b3, b4 = self._base
-        px, py, pz, vx, vy, vz = self._px, self._py, self._pz, self._vx, self._vy, self._vz
-        qw, qx, qy, qz, wp, wq, wr = self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr
-        o1, o2, o3, o4 = self._o1, self._o2, self._o3, self._o4
-        on_ground, has_ground = self._on_ground, self.params.ground
-        power = self._shaft_power()
-        h2, h6 = 0.5 * dt, dt / 6.0
+        # the substep itself is kernels.rk4_substep, the source the batched engine compiles for its lanes
+        volt, inv_vn, power = self._volt, self._step_constants[0], self._shaft_power()
+        body, motors, lag, has_ground = self._body, self._motors, self._lag, self.params.ground
+        y = (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
+             self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,
+             self._o1, self._o2, self._o3, self._o4)  # fmt: skip
+        on_ground = self._on_ground
+        h2 = 0.5 * dt
         for k in range(n):
             tk = t + k * dt
             s1 = volt(tk, power) * inv_vn
             s2 = volt(tk + h2, power) * inv_vn
             s3 = volt(tk + dt, power) * inv_vn
-            if lag:
-                # rotor speeds at the four RK4 stages (their ODE does not depend on the body)
-                (d1a, d2a, d3a, d4a, e1, e2, e3, e4, d1b, d2b, d3b, d4b, g1, g2, g3, g4,
-                 d1c, d2c, d3c, d4c, k1, k2, k3, k4, d1d, d2d, d3d, d4d) = _lag_stages(
-                    o1, o2, o3, o4, b1 * s1, b2 * s1, b3 * s1, b4 * s1,
-                    b1 * s2, b2 * s2, b3 * s2, b4 * s2, b1 * s3, b2 * s3, b3 * s3, b4 * s3, inv_tau, h2, dt,
-                )  # fmt: skip
-                q1, q2, q3, q4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
-                fa, txa, tya, tza = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
-                # the rotors advance whether or not the body leaves the floor
-                o1 += h6 * (d1a + 2.0 * (d1b + d1c) + d1d)
-                o2 += h6 * (d2a + 2.0 * (d2b + d2c) + d2d)
-                o3 += h6 * (d3a + 2.0 * (d3b + d3c) + d3d)
-                o4 += h6 * (d4a + 2.0 * (d4b + d4c) + d4d)
-                if on_ground and fa <= weight:
-                    continue
-                q1, q2, q3, q4 = e1 * e1, e2 * e2, e3 * e3, e4 * e4
-                fb, txb, tyb, tzb = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
-                q1, q2, q3, q4 = g1 * g1, g2 * g2, g3 * g3, g4 * g4
-                fc, txc, tyc, tzc = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
-                q1, q2, q3, q4 = k1 * k1, k2 * k2, k3 * k3, k4 * k4
-                fd, txd, tyd, tzd = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
-                if jr:
-                    # the motors' reaction to accelerating the rotors, signed like their drag torques:
-                    # τz += J·Σ −spin_i·ω̇_i
-                    ra, rb, rc, rd = _against_spin(
-                        d1a, d2a, d3a, d4a, d1b, d2b, d3b, d4b, d1c, d2c, d3c, d4c, d1d, d2d, d3d, d4d
-                    )
-                    tza += jr * ra
-                    tzb += jr * rb
-                    tzc += jr * rc
-                    tzd += jr * rd
-            else:
-                sa, sb, sd = s1 * s1, s2 * s2, s3 * s3
-                fa = f0 * sa
-                if on_ground and fa <= weight:
-                    continue
-                txa, tya, tza = tx0 * sa, ty0 * sa, tz0 * sa
-                fb, txb, tyb, tzb = f0 * sb, tx0 * sb, ty0 * sb, tz0 * sb
-                fc, txc, tyc, tzc = fb, txb, tyb, tzb
-                fd, txd, tyd, tzd = f0 * sd, tx0 * sd, ty0 * sd, tz0 * sd
-            on_ground = False
-            a1x, a1y, a1z, c1w, c1x, c1y, c1z, r1p, r1q, r1r = rates(
-                fa, txa, tya, tza, qw, qx, qy, qz, wp, wq, wr
-            )
-            a2x, a2y, a2z, c2w, c2x, c2y, c2z, r2p, r2q, r2r = rates(
-                fb, txb, tyb, tzb,
-                qw + h2 * c1w, qx + h2 * c1x, qy + h2 * c1y, qz + h2 * c1z,
-                wp + h2 * r1p, wq + h2 * r1q, wr + h2 * r1r,
-            )  # fmt: skip
-            a3x, a3y, a3z, c3w, c3x, c3y, c3z, r3p, r3q, r3r = rates(
-                fc, txc, tyc, tzc,
-                qw + h2 * c2w, qx + h2 * c2x, qy + h2 * c2y, qz + h2 * c2z,
-                wp + h2 * r2p, wq + h2 * r2q, wr + h2 * r2r,
-            )  # fmt: skip
-            a4x, a4y, a4z, c4w, c4x, c4y, c4z, r4p, r4q, r4r = rates(
-                fd, txd, tyd, tzd,
-                qw + dt * c3w, qx + dt * c3x, qy + dt * c3y, qz + dt * c3z,
-                wp + dt * r3p, wq + dt * r3q, wr + dt * r3r,
-            )  # fmt: skip
-            hh6 = dt * h6
-            px += dt * vx + hh6 * (a1x + a2x + a3x)
-            py += dt * vy + hh6 * (a1y + a2y + a3y)
-            pz += dt * vz + hh6 * (a1z + a2z + a3z)
-            vx += h6 * (a1x + 2.0 * (a2x + a3x) + a4x)
-            vy += h6 * (a1y + 2.0 * (a2y + a3y) + a4y)
-            vz += h6 * (a1z + 2.0 * (a2z + a3z) + a4z)
-            wp += h6 * (r1p + 2.0 * (r2p + r3p) + r4p)
-            wq += h6 * (r1q + 2.0 * (r2q + r3q) + r4q)
-            wr += h6 * (r1r + 2.0 * (r2r + r3r) + r4r)
-            qw += h6 * (c1w + 2.0 * (c2w + c3w) + c4w)
-            qx += h6 * (c1x + 2.0 * (c2x + c3x) + c4x)
-            qy += h6 * (c1y + 2.0 * (c2y + c3y) + c4y)
-            qz += h6 * (c1z + 2.0 * (c2z + c3z) + c4z)
-            inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-            qw, qx, qy, qz = qw * inv, qx * inv, qy * inv, qz * inv
-            if has_ground and pz < 0.0:
-                pz, vx, vy, vz, wp, wq, wr, (qw, qx, qy, qz) = ground.touchdown(qw, qx, qy, qz)
-                on_ground = True
-        self._px, self._py, self._pz, self._vx, self._vy, self._vz = px, py, pz, vx, vy, vz
-        self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr = qw, qx, qy, qz, wp, wq, wr
-        self._o1, self._o2, self._o3, self._o4 = o1, o2, o3, o4
+            y, on_ground = _rk4_substep(body, motors, y, s1, s2, s3, dt, lag, on_ground, has_ground)
+        (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
+         self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,
+         self._o1, self._o2, self._o3, self._o4) = y  # fmt: skip
         self._on_ground = on_ground
 
     def _run_seed(self, t: float, dt: float, n: int) -> None:
@@ -405,7 +302,7 @@ class Plant:
                 o4 += h6 * (e4 + 2.0 * (f4 + g4) + k4)
             q = normalised(*quat_mul(q, quat_exp_rate(wp, wq, wr, dt)))
             if has_ground and pz < 0.0:
-                pz, vx, vy, vz, wp, wq, wr, q = ground.touchdown(*q)
+                pz, vx, vy, vz, wp, wq, wr, *q = ground.touchdown(*q)
                 on_ground = True
         self._px, self._py, self._pz, self._vx, self._vy, self._vz = px, py, pz, vx, vy, vz
         self._wp, self._wq, self._wr = wp, wq, wr

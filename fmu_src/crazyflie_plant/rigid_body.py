@@ -49,12 +49,6 @@ def quat_to_euler(qw: float, qx: float, qy: float, qz: float) -> tuple[float, fl
     return math.atan2(r32, r33), -math.asin(r31), math.atan2(r21, r11)
 
 
-def level_keep_yaw(qw: float, qx: float, qy: float, qz: float) -> Quat:
-    """The level attitude with the same yaw: how the vehicle sits after touching the floor."""
-    _, _, yaw = quat_to_euler(qw, qx, qy, qz)
-    return quat_from_yaw(yaw)
-
-
 def normalised(qw: float, qx: float, qy: float, qz: float) -> Quat:
     n = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     return (qw * n, qx * n, qy * n, qz * n)

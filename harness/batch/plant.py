@@ -28,6 +28,7 @@ from crazyflie_plant.params import PlantParams, effects_on
 from crazyflie_plant.rigid_body import quat_mul  # plain arithmetic: the scalar code serves arrays as it is
 from crazyflie_plant.rotors import RPM_TO_RAD_S
 
+from harness.batch.compiled import rk4_lanes
 from harness.batch.lanes import Lanes, column
 from harness.batch.vlibm import vlibm
 
@@ -36,6 +37,9 @@ _LANE_FLOATS = (
     "v_nominal", "tau_motor", "j_rotor", "v_constant", "x0", "y0", "z0", "yaw0", "vx0", "vy0", "vz0",
     "p0", "q0", "r0",
 )  # fmt: skip
+
+
+STATE = ("px", "py", "pz", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "wp", "wq", "wr", "o1", "o2", "o3", "o4")
 
 
 @dataclass(frozen=True)
@@ -115,14 +119,6 @@ def _advance(y: tuple, h: float, rate: tuple) -> tuple:
 def _rk4(y: tuple, h6: float, k1: tuple, k2: tuple, k3: tuple, k4: tuple) -> tuple:
     """The classical combination y + h/6·(k1 + 2·(k2 + k3) + k4), summed in the scalar model's order."""
     return tuple(a + h6 * (p + 2.0 * (q + r) + s) for a, p, q, r, s in zip(y, k1, k2, k3, k4, strict=True))
-
-
-def _rk4_position(pos: tuple, v: tuple, dt: float, hh6: float, k1: tuple, k2: tuple, k3: tuple) -> tuple:
-    """p + (dt·v + dt·h/6·(a1 + a2 + a3)): the quaternion-rk4 position update (ṗ = v, v̇ = a)."""
-    return tuple(
-        p + (dt * u + hh6 * (a1 + a2 + a3))
-        for p, u, a1, a2, a3 in zip(pos, v, k1[:3], k2[:3], k3[:3], strict=True)
-    )
 
 
 def _seed_position(pos, v, h2: float, dt: float, h6: float, k1: tuple, k2: tuple, k3: tuple) -> tuple:
@@ -208,8 +204,6 @@ class BatchPlant(Lanes):
         for name in _LANE_FLOATS:
             setattr(self, name, column([float(getattr(p, name)) for p in params], np.float64))
         self.stops = np.array([p.motor_stops_at_zero for p in params], dtype=bool)
-        self._jr_lanes = self.j_rotor != 0.0 if kind.lag else np.zeros(len(params), dtype=bool)
-        self._jr_mode = "all" if self._jr_lanes.all() else ("some" if self._jr_lanes.any() else "none")
         self._any_stops = bool(self.stops.any())
         self._derive()
         self.reset()
@@ -226,10 +220,10 @@ class BatchPlant(Lanes):
         self.weight = self.mass * self.g
         self.inv_vn = 1.0 / self.v_nominal
         self.inv_tau = 1.0 / self.tau_motor if self.kind.lag else np.zeros_like(self.mass)
-
-    def keep(self, index: np.ndarray) -> None:
-        super().keep(index)
-        self._jr_mode = "all" if self._jr_lanes.all() else ("some" if self._jr_lanes.any() else "none")
+        # kernels.rates' constants per lane, (N, 14): the scalar Plant's _body tuple
+        inertia = (self.ixx, self.iyy, self.izz, self.ixy, self.ixz, self.iyz)
+        body = (*inertia, self.j11, self.j12, self.j13, self.j22, self.j23, self.j33, self.inv_m, self.g)
+        self.body = np.stack(body, axis=1)
 
     # ------------------------------------------------------------------ state
     def voltage(self, t: float):
@@ -311,12 +305,6 @@ class BatchPlant(Lanes):
             self.j13 * ex + self.j23 * ey + self.j33 * ez,
         )
 
-    def _add_jr(self, tz, jr_term):
-        if self._jr_mode == "none":
-            return tz
-        new = tz + self.j_rotor * jr_term
-        return new if self._jr_mode == "all" else np.where(self._jr_lanes, new, tz)
-
     def _step_constants(self, dt: float) -> tuple:
         return (
             self.inv_vn, self.k_t, self.k_q, self.arm_kt, self.weight, self.kind.lag, self.inv_tau,
@@ -324,59 +312,25 @@ class BatchPlant(Lanes):
         )  # fmt: skip
 
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
-        inv_vn, kt, kq, arm, weight, lag, inv_tau, base, h2, h6 = self._step_constants(dt)
-        f0, tx0, ty0, tz0 = self.wrench0
+        # the scalar model's own substep (crazyflie_plant.kernels.rk4_substep), compiled, on every lane
+        inv_vn, h2, lanes = self.inv_vn, 0.5 * dt, self.mass.shape[0]
+        s = np.empty((n, 3, lanes))
         for k in range(n):
             tk = t + k * dt
-            s1 = self.voltage(tk) * inv_vn
-            s2 = self.voltage(tk + h2) * inv_vn
-            s3 = self.voltage(tk + dt) * inv_vn
-            o = (self.o1, self.o2, self.o3, self.o4)
-            if lag:
-                # rotor speeds at the four RK4 stages (their ODE does not depend on the body)
-                mid = tuple(b * s2 for b in base)  # stages b and c share b * s2
-                da = tuple((b * s1 - w) * inv_tau for b, w in zip(base, o, strict=True))
-                e = _advance(o, h2, da)
-                db = tuple((c - w) * inv_tau for c, w in zip(mid, e, strict=True))
-                g = _advance(o, h2, db)
-                dc = tuple((c - w) * inv_tau for c, w in zip(mid, g, strict=True))
-                kk = _advance(o, dt, dc)
-                dd = tuple((b * s3 - w) * inv_tau for b, w in zip(base, kk, strict=True))
-                fa, txa, tya, tza = _wrench(*o, kt, kq, arm)
-                fb, txb, tyb, tzb = _wrench(*e, kt, kq, arm)
-                fc, txc, tyc, tzc = _wrench(*g, kt, kq, arm)
-                fd, txd, tyd, tzd = _wrench(*kk, kt, kq, arm)
-                # the motors' reaction to accelerating the rotors, signed like their drag torques
-                tza, tzb = self._add_jr(tza, _yaw_reaction(da)), self._add_jr(tzb, _yaw_reaction(db))
-                tzc, tzd = self._add_jr(tzc, _yaw_reaction(dc)), self._add_jr(tzd, _yaw_reaction(dd))
-                # resting lanes update their rotors by the same combination, so this is unconditional
-                self.o1, self.o2, self.o3, self.o4 = _rk4(o, h6, da, db, dc, dd)
-            else:
-                sa, sb, sd = s1 * s1, s2 * s2, s3 * s3
-                fa = f0 * sa
-                txa, tya, tza = tx0 * sa, ty0 * sa, tz0 * sa
-                fb, txb, tyb, tzb = f0 * sb, tx0 * sb, ty0 * sb, tz0 * sb
-                fc, txc, tyc, tzc = fb, txb, tyb, tzb
-                fd, txd, tyd, tzd = f0 * sd, tx0 * sd, ty0 * sd, tz0 * sd
-            rest = self.on_ground & (fa <= weight) if self.on_ground.any() else None
-            if rest is not None and rest.all():
-                continue
-            q = (self.qw, self.qx, self.qy, self.qz)
-            w = (self.wp, self.wq, self.wr)
-            v = (self.vx, self.vy, self.vz)
-            k1 = self._rates(fa, txa, tya, tza, *q, *w)
-            k2 = self._rates(fb, txb, tyb, tzb, *_advance(q, h2, k1[3:7]), *_advance(w, h2, k1[7:]))
-            k3 = self._rates(fc, txc, tyc, tzc, *_advance(q, h2, k2[3:7]), *_advance(w, h2, k2[7:]))
-            k4 = self._rates(fd, txd, tyd, tzd, *_advance(q, dt, k3[3:7]), *_advance(w, dt, k3[7:]))
-            hh6 = dt * h6
-            pos = (self.px, self.py, self.pz)
-            new = dict(zip(("px", "py", "pz"), _rk4_position(pos, v, dt, hh6, k1, k2, k3), strict=True))
-            new.update(zip(("vx", "vy", "vz"), _rk4(v, h6, k1[:3], k2[:3], k3[:3], k4[:3]), strict=True))
-            new.update(zip(("wp", "wq", "wr"), _rk4(w, h6, k1[7:], k2[7:], k3[7:], k4[7:]), strict=True))
-            qw, qx, qy, qz = _rk4(q, h6, k1[3:7], k2[3:7], k3[3:7], k4[3:7])
-            inv = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-            new["qw"], new["qx"], new["qy"], new["qz"] = qw * inv, qx * inv, qy * inv, qz * inv
-            self._commit(new, rest)
+            s[k, 0] = self.voltage(tk) * inv_vn
+            s[k, 1] = self.voltage(tk + h2) * inv_vn
+            s[k, 2] = self.voltage(tk + dt) * inv_vn
+        jr = self.j_rotor if self.kind.lag else np.zeros(lanes)
+        motors = np.stack(
+            (*self.wrench0, *self.base, self.k_t, self.k_q, self.arm_kt, self.weight, self.inv_tau, jr),
+            axis=1,
+        )
+        y = np.array([getattr(self, name) for name in STATE])
+        on_ground = self.on_ground.copy()
+        rk4_lanes(self.body, motors, y, on_ground, s, dt, self.kind.lag, self.kind.ground)
+        for name, row in zip(STATE, y, strict=True):
+            setattr(self, name, row)
+        self.on_ground = on_ground
 
     def _commit(self, new: dict, rest) -> None:
         """Store a substep's body state: resting lanes keep theirs, lanes below the floor touch down."""
