@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 from .ground import touchdown
+from .rotors import ROTORS
 from .rotors import body_wrench as _wrench
 from .rotors import lag_stages as _lag_stages
 from .rotors import yaw_sums as _against_spin
@@ -142,3 +143,133 @@ def rk4_substep(body, motors, y, s1, s2, s3, dt, lag, on_ground, has_ground):  #
         pz, vx, vy, vz, wp, wq, wr, qw, qx, qy, qz = touchdown(qw, qx, qy, qz)
         return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, n1, n2, n3, n4), True
     return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, n1, n2, n3, n4), False
+
+
+# ---------------------------------------------------------------------------------------- the plant effects
+# effects.py: every effect acts inside each RK4 stage. Its constants (effects.EffectsPlant._effect_constants):
+# (k_xy, k_z, c_par, s1..s4, c1..c4, τx_offset, τy_offset, τz_offset, d/2, 1/tau_motor, J_rotor), where
+# k_xy = k_aero_xy·drag_scale/m, k_z likewise, c_par = ½ρ·C_dA/m, s_i = k_t·thrust_scale_i and
+# c_i = κ·torque_scale_i. The stage structure (lag, drag, parasitic: effects.StageStructure) decides which
+# operations run: a setting that is off leaves its operations out (a `+ 0.0` would turn −0.0 into +0.0).
+EFFECT_FIELDS = 17
+# per rotor: its τx, τy, τz signs (rotors.ROTORS); a global tuple, a constant to numba
+ARM_SIGNS = tuple((r.y, -r.x, -r.spin) for r in ROTORS)
+
+
+def effects_derivative(effects, body, lag, drag, parasitic, b, y):  # noqa: ANN001, ANN201, PLR0913
+    """(ṗ = v, v̇, q̇, ω̇, rotor ω̇ ×4, total thrust) at one stage: b the steady-state speeds at the stage's
+    voltage, y the stage state (its rotor speeds are ignored without lag: ω = b)."""
+    kxy, kz, cpar, s1, s2, s3, s4, c1, c2, c3, c4, ox, oy, oz, arm, inv_tau, jr = effects
+    px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4 = y
+    b1, b2, b3, b4 = b
+    (x1, y1, z1), (x2, y2, z2), (x3, y3, z3), (x4, y4, z4) = ARM_SIGNS
+    if lag:
+        d1, d2, d3, d4 = (b1 - o1) * inv_tau, (b2 - o2) * inv_tau, (b3 - o3) * inv_tau, (b4 - o4) * inv_tau
+    else:
+        o1, o2, o3, o4 = b1, b2, b3, b4
+        d1 = d2 = d3 = d4 = 0.0
+    w1, w2, w3, w4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
+    t1, t2, t3, t4 = s1 * w1, s2 * w2, s3 * w3, s4 * w4
+    f = t1 + t2 + t3 + t4
+    tx = arm * (x1 * t1 + x2 * t2 + x3 * t3 + x4 * t4) + ox
+    ty = arm * (y1 * t1 + y2 * t2 + y3 * t3 + y4 * t4) + oy
+    tz = (
+        z1 * (c1 * w1 + jr * d1)
+        + z2 * (c2 * w2 + jr * d2)
+        + z3 * (c3 * w3 + jr * d3)
+        + z4 * (c4 * w4 + jr * d4)
+        + oz
+    )
+    ax, ay, az, cw, cx, cy, cz, rp, rq, rr = rates(body, f, tx, ty, tz, qw, qx, qy, qz, wp, wq, wr)
+    if drag:
+        inv_n2 = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)  # R(q) of the unnormalised stage q
+        r11 = (qw * qw + qx * qx - qy * qy - qz * qz) * inv_n2
+        r12 = 2.0 * (qx * qy - qw * qz) * inv_n2
+        r13 = 2.0 * (qx * qz + qw * qy) * inv_n2
+        r21 = 2.0 * (qx * qy + qw * qz) * inv_n2
+        r22 = (qw * qw - qx * qx + qy * qy - qz * qz) * inv_n2
+        r23 = 2.0 * (qy * qz - qw * qx) * inv_n2
+        r31 = 2.0 * (qx * qz - qw * qy) * inv_n2
+        r32 = 2.0 * (qy * qz + qw * qx) * inv_n2
+        r33 = (qw * qw - qx * qx - qy * qy + qz * qz) * inv_n2
+        sw = abs(o1) + abs(o2) + abs(o3) + abs(o4)
+        fx = -sw * kxy * (r11 * vx + r21 * vy + r31 * vz)
+        fy = -sw * kxy * (r12 * vx + r22 * vy + r32 * vz)
+        fz = -sw * kz * (r13 * vx + r23 * vy + r33 * vz)
+        ax += r11 * fx + r12 * fy + r13 * fz
+        ay += r21 * fx + r22 * fy + r23 * fz
+        az += r31 * fx + r32 * fy + r33 * fz
+    if parasitic:
+        sp = math.sqrt(vx * vx + vy * vy + vz * vz) * cpar
+        ax -= sp * vx
+        ay -= sp * vy
+        az -= sp * vz
+    return vx, vy, vz, ax, ay, az, cw, cx, cy, cz, rp, rq, rr, d1, d2, d3, d4, f
+
+
+def advance(y, h, k):  # noqa: ANN001, ANN201 - a kernel
+    """An RK4 stage's state, y + h·k, component by component (k may carry more components than y)."""
+    return (
+        y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3], y[4] + h * k[4],
+        y[5] + h * k[5], y[6] + h * k[6], y[7] + h * k[7], y[8] + h * k[8], y[9] + h * k[9],
+        y[10] + h * k[10], y[11] + h * k[11], y[12] + h * k[12], y[13] + h * k[13], y[14] + h * k[14],
+        y[15] + h * k[15], y[16] + h * k[16],
+    )  # fmt: skip
+
+
+def combine(y, h6, a, b, c, d):  # noqa: ANN001, ANN201 - a kernel
+    """The classical RK4 combination y + h/6·(k1 + 2·(k2 + k3) + k4), component by component."""
+    return (
+        y[0] + h6 * (a[0] + 2.0 * (b[0] + c[0]) + d[0]), y[1] + h6 * (a[1] + 2.0 * (b[1] + c[1]) + d[1]),
+        y[2] + h6 * (a[2] + 2.0 * (b[2] + c[2]) + d[2]), y[3] + h6 * (a[3] + 2.0 * (b[3] + c[3]) + d[3]),
+        y[4] + h6 * (a[4] + 2.0 * (b[4] + c[4]) + d[4]), y[5] + h6 * (a[5] + 2.0 * (b[5] + c[5]) + d[5]),
+        y[6] + h6 * (a[6] + 2.0 * (b[6] + c[6]) + d[6]), y[7] + h6 * (a[7] + 2.0 * (b[7] + c[7]) + d[7]),
+        y[8] + h6 * (a[8] + 2.0 * (b[8] + c[8]) + d[8]), y[9] + h6 * (a[9] + 2.0 * (b[9] + c[9]) + d[9]),
+        y[10] + h6 * (a[10] + 2.0 * (b[10] + c[10]) + d[10]),
+        y[11] + h6 * (a[11] + 2.0 * (b[11] + c[11]) + d[11]),
+        y[12] + h6 * (a[12] + 2.0 * (b[12] + c[12]) + d[12]),
+        y[13] + h6 * (a[13] + 2.0 * (b[13] + c[13]) + d[13]),
+        y[14] + h6 * (a[14] + 2.0 * (b[14] + c[14]) + d[14]),
+        y[15] + h6 * (a[15] + 2.0 * (b[15] + c[15]) + d[15]),
+        y[16] + h6 * (a[16] + 2.0 * (b[16] + c[16]) + d[16]),
+    )  # fmt: skip
+
+
+def held(k):  # noqa: ANN001, ANN201 - a kernel
+    """A stage derivative with the body's 13 rates of change zero: the floor holds the body."""
+    return (
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, k[13], k[14], k[15], k[16], k[17]
+    )  # fmt: skip
+
+
+def effects_substep(effects, body, structure, y, sa, sb, sc, dt, weight, on_ground, has_ground):  # noqa: ANN001, ANN201, PLR0913
+    """One classical-RK4 substep of the plant with plant effects; structure = (lag, drag, parasitic).
+
+    sa, sb, sc: the four steady-state speeds at the substep's start, middle and end. On the floor with the
+    stage-1 thrust <= m·g the body is held (its rates of change are zero) while the rotors move. Returns
+    (y after the substep, on_ground after it)."""
+    lag, drag, parasitic = structure
+    h2, h6 = 0.5 * dt, dt / 6.0
+    k1 = effects_derivative(effects, body, lag, drag, parasitic, sa, y)
+    rest = on_ground and k1[17] <= weight
+    if rest:
+        # the rotor rates of change do not read the body's arguments, so y + h·0 serves as y does
+        k1 = held(k1)
+        k2 = held(effects_derivative(effects, body, lag, drag, parasitic, sb, advance(y, h2, k1)))
+        k3 = held(effects_derivative(effects, body, lag, drag, parasitic, sb, advance(y, h2, k2)))
+        k4 = held(effects_derivative(effects, body, lag, drag, parasitic, sc, advance(y, dt, k3)))
+    else:
+        k2 = effects_derivative(effects, body, lag, drag, parasitic, sb, advance(y, h2, k1))
+        k3 = effects_derivative(effects, body, lag, drag, parasitic, sb, advance(y, h2, k2))
+        k4 = effects_derivative(effects, body, lag, drag, parasitic, sc, advance(y, dt, k3))
+    px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4 = combine(y, h6, k1, k2, k3, k4)
+    if not lag:
+        o1, o2, o3, o4 = sc
+    if rest:
+        return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4), True
+    inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    qw, qx, qy, qz = qw * inv, qx * inv, qy * inv, qz * inv
+    if has_ground and pz < 0.0:
+        pz, vx, vy, vz, wp, wq, wr, qw, qx, qy, qz = touchdown(qw, qx, qy, qz)
+        return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4), True
+    return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4), False

@@ -36,11 +36,23 @@ def _plant_kernels() -> dict[str, Callable]:
         "touchdown": compile_kernel(ground.touchdown, {}),
         "rates": compile_kernel(kernels.rates, {}),
     }
-    return {**leaves, "rk4_substep": compile_kernel(kernels.rk4_substep, leaves)}
+    stage = {
+        "effects_derivative": compile_kernel(kernels.effects_derivative, leaves),
+        "advance": compile_kernel(kernels.advance, {}),
+        "combine": compile_kernel(kernels.combine, {}),
+        "held": compile_kernel(kernels.held, {}),
+    }
+    return {
+        **leaves,
+        **stage,
+        "rk4_substep": compile_kernel(kernels.rk4_substep, leaves),
+        "effects_substep": compile_kernel(kernels.effects_substep, {**leaves, **stage}),
+    }
 
 
 PLANT = _plant_kernels()
 _rk4_substep = PLANT["rk4_substep"]
+_effects_substep = PLANT["effects_substep"]
 
 
 @numba.njit(**_OPTIONS)
@@ -68,6 +80,38 @@ def rk4_lanes(body, motors, y, on_ground, s, dt, lag, has_ground):  # noqa: ANN0
         on_ground[i] = g
 
 
+@numba.njit(**_OPTIONS)
+def effects_lanes(effects, body, structure, y, on_ground, speeds, dt, weight, has_ground):  # noqa: ANN001, ANN201
+    """kernels.effects_substep on every lane, over len(speeds) substeps, in place.
+
+    effects (N, 17), body (N, 14): the kernels' constants per lane; structure (lag, drag, parasitic);
+    y (17, N) the state, one row per component; on_ground (N,) bool; speeds (substeps, 3, 4, N): the
+    steady-state speeds at each substep's start, middle and end; weight (N,) m·g."""
+    for i in range(y.shape[1]):
+        e = effects[i]
+        b = body[i]
+        et = (
+            e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], e[8],
+            e[9], e[10], e[11], e[12], e[13], e[14], e[15], e[16],
+        )  # fmt: skip
+        bt = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13])
+        v = y[:, i]
+        yt = (
+            v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
+            v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16],
+        )  # fmt: skip
+        g = on_ground[i]
+        for k in range(speeds.shape[0]):
+            sp = speeds[k]
+            sa = (sp[0, 0, i], sp[0, 1, i], sp[0, 2, i], sp[0, 3, i])
+            sb = (sp[1, 0, i], sp[1, 1, i], sp[1, 2, i], sp[1, 3, i])
+            sc = (sp[2, 0, i], sp[2, 1, i], sp[2, 2, i], sp[2, 3, i])
+            yt, g = _effects_substep(et, bt, structure, yt, sa, sb, sc, dt, weight[i], g, has_ground)
+        for j in range(17):
+            y[j, i] = yt[j]
+        on_ground[i] = g
+
+
 def warm_up() -> None:
     """Compile the lane loops now (a few seconds, once per process) rather than inside the first tick."""
     n = 1
@@ -75,3 +119,8 @@ def warm_up() -> None:
         np.ones((n, 14)), np.zeros((n, 14)), np.zeros((17, n)), np.zeros(n, dtype=bool),
         np.ones((1, 3, n)), 0.001, False, True,
     )  # fmt: skip
+    for structure in ((False, False, False), (True, True, True)):
+        effects_lanes(
+            np.zeros((n, 17)), np.ones((n, 14)), structure, np.zeros((17, n)), np.zeros(n, dtype=bool),
+            np.ones((1, 3, 4, n)), 0.001, np.ones(n), True,
+        )  # fmt: skip

@@ -1,11 +1,8 @@
 """The plant with the plant effects over N lanes: crazyflie_plant.effects.EffectsPlant on float64 arrays.
 
-The stage derivative is the scalar model's own function, crazyflie_plant.effects.make_stage_derivative, called
-with one float64 array per parameter, numpy's sqrt (correctly rounded, as math.sqrt) and the lanes' shared
-StageStructure (the kind's lag / drag / parasitic flags), so that math is written once. Around it, the scalar
-EffectsPlant's branches become masks, term for term in its order:
-- the floor: lanes with on_ground and the stage-1 thrust <= m·g are held (their body rates of change are 0,
-  so their body state gets the scalar's y + h/6·0); the others fly, are renormalised and may touch down;
+The RK4 substep with its stage derivative is the scalar model's own kernel
+(crazyflie_plant.kernels.effects_substep), compiled and run per lane (harness/batch/compiled.py), with the
+constants per lane from the scalar code itself (effects.effect_constants). Around it, on arrays:
 - steady speeds (thrust.steady_speed): eq. (13)'s motor stop at PWM 0, the cubic map's f > 0 clamp;
 - the ocv-ir battery (battery.OcvIrBattery): per-lane voltage from the lane's shaft power, disc > 0;
 - the motor transport delay: one FIFO of (time, PWM arrays) per batch (the delay is part of PlantKind).
@@ -17,30 +14,20 @@ operation each (_derive).
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 from crazyflie_plant.battery import OcvIrBattery
-from crazyflie_plant.effects import StageStructure, hover_shaft_power, make_stage_derivative
+from crazyflie_plant.effects import effect_constants, hover_shaft_power
 from crazyflie_plant.params import PlantParams, torque_coefficient
 from crazyflie_plant.rotors import RPM_TO_RAD_S
 from crazyflie_plant.thrust import CUBIC_THRUST, PWM_FULL_SCALE
 
+from harness.batch.compiled import effects_lanes
 from harness.batch.lanes import column
-from harness.batch.plant import BatchPlant, PlantKind, quat_to_euler, touch_down
+from harness.batch.plant import STATE, BatchPlant, PlantKind, quat_to_euler
 
-# the PlantParams floats make_stage_derivative reads besides BatchPlant's columns
-_STAGE_FLOATS = (
-    "k_aero_xy", "k_aero_z", "drag_scale", "cda", "rho_air",
-    *(f"{kind}_scale_{i}" for kind in ("thrust", "torque") for i in range(1, 5)),
-    "torque_offset_x", "torque_offset_y", "torque_offset_z",
-)  # fmt: skip
-_Y = ("px", "py", "pz", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "wp", "wq", "wr", "o1", "o2", "o3", "o4")
-
-
-def _held(k: tuple, held: np.ndarray | None) -> tuple:
-    """A stage derivative with the body's 13 rates of change zero on the held lanes (effects._HELD)."""
-    return k if held is None else (*(np.where(held, 0.0, r) for r in k[:13]), *k[13:])
+# the PlantParams floats of the shaft power besides BatchPlant's columns
+_STAGE_FLOATS = tuple(f"torque_scale_{i}" for i in range(1, 5))
 
 
 class BatchEffectsPlant(BatchPlant):
@@ -53,6 +40,8 @@ class BatchEffectsPlant(BatchPlant):
             name: column([float(getattr(p, name)) for p in params], np.float64) for name in _STAGE_FLOATS
         }
         self.kappa = column([torque_coefficient(p) for p in params], np.float64)
+        # kernels.effects_derivative's constants per lane, (N, 17), by the scalar plant's own function
+        self.effects = np.array([effect_constants(p) for p in params], dtype=np.float64)
         batteries = [
             OcvIrBattery(p.r_internal, p.p_elec_hover, p.v_nominal, hover_shaft_power(p) / p.p_elec_hover)
             for p in params
@@ -71,18 +60,6 @@ class BatchEffectsPlant(BatchPlant):
         self.power_gains = tuple(self.kappa * self.stage[f"torque_scale_{i}"] for i in range(1, 5))
         self.inv_kt = 1.0 / self.k_t
         self.gain = RPM_TO_RAD_S / self.v_nominal
-        self._deriv = self._make_deriv()
-
-    def _make_deriv(self):  # noqa: ANN202 - the scalar model's closure
-        fields = {name: getattr(self, name) for name in ("mass", "k_t", "d", "tau_motor", "j_rotor")}
-        lanes = SimpleNamespace(**fields, **self.stage)
-        k = self.kind
-        structure = StageStructure(k.lag, k.drag, k.parasitic)
-        return make_stage_derivative(lanes, self._rates, structure, self.kappa, np.sqrt)
-
-    def keep(self, index: np.ndarray) -> None:
-        super().keep(index)
-        self._deriv = self._make_deriv()  # its closure holds the arrays of the lanes before
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -152,40 +129,25 @@ class BatchEffectsPlant(BatchPlant):
             self.update_outputs(t + h)
 
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
-        deriv, volt, speeds, weight, lag = self._deriv, self.volt, self._speeds, self.weight, self.kind.lag
-        y = [getattr(self, name) for name in _Y]
-        on_ground = self.on_ground
+        # the scalar model's own substep (crazyflie_plant.kernels.effects_substep), compiled, on every lane;
+        # the steady-state speeds at the stage voltages come in from the laws above
+        volt, speeds, k = self.volt, self._speeds, self.kind
         power = self.shaft_power()
-        h2, h6 = 0.5 * dt, dt / 6.0
-        for k in range(n):
-            tk = t + k * dt
-            sa, sb, sc = speeds(volt(tk, power)), speeds(volt(tk + h2, power)), speeds(volt(tk + dt, power))
-            k1 = deriv(*sa, *y)
-            held = on_ground & (k1[17] <= weight) if on_ground.any() else None
-            if held is not None and not held.any():
-                held = None
-            # held lanes: the body's arguments are y (+ h·0), which the rotor rates of change do not read
-            k1 = _held(k1, held)
-            k2 = _held(deriv(*sb, *[a + h2 * b for a, b in zip(y, k1, strict=False)]), held)
-            k3 = _held(deriv(*sb, *[a + h2 * b for a, b in zip(y, k2, strict=False)]), held)
-            k4 = _held(deriv(*sc, *[a + dt * b for a, b in zip(y, k3, strict=False)]), held)
-            y = [a + h6 * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=False)]
-            if not lag:
-                y[13:17] = sc
-            qw, qx, qy, qz = y[6:10]
-            inv = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-            q = (qw * inv, qx * inv, qy * inv, qz * inv)
-            y[6:10] = q if held is None else [np.where(held, a, b) for a, b in zip(y[6:10], q, strict=True)]
-            down = (y[2] < 0.0) if self.kind.ground else np.zeros(y[2].shape, dtype=bool)
-            if held is not None:
-                down &= ~held
-            if down.any():
-                state = dict(zip(_Y, y, strict=True))
-                touch_down(state, down)
-                y = [state[name] for name in _Y]
-            on_ground = down if held is None else (held | down)
-        for name, value in zip(_Y, y, strict=True):
-            setattr(self, name, value)
+        h2 = 0.5 * dt
+        stage_speeds = np.empty((n, 3, 4, self.mass.shape[0]))
+        for j in range(n):
+            tk = t + j * dt
+            stage_speeds[j, 0] = speeds(volt(tk, power))
+            stage_speeds[j, 1] = speeds(volt(tk + h2, power))
+            stage_speeds[j, 2] = speeds(volt(tk + dt, power))
+        y = np.array([getattr(self, name) for name in STATE])
+        on_ground = self.on_ground.copy()
+        structure = (k.lag, k.drag, k.parasitic)
+        effects_lanes(
+            self.effects, self.body, structure, y, on_ground, stage_speeds, dt, self.weight, k.ground
+        )
+        for name, row in zip(STATE, y, strict=True):
+            setattr(self, name, row)
         self.on_ground = on_ground
 
     # ------------------------------------------------------------------ outputs
