@@ -54,6 +54,12 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--no-direct", action="store_true", help="skip the scalar direct path")
     ap.add_argument("--sweep", action="store_true", help="also time the 1000-flight sweep on 2 processes")
     ap.add_argument("--sweep-lanes", type=int, default=1000, help="flights in the sweep (default 1000)")
+    ap.add_argument(
+        "--crazyflow",
+        metavar="PYTHON",
+        help="also fly crazyflow at the same lane counts and flight length with this Python (a separate "
+        "environment with crazyflow installed; benchmarks/crazyflow_case.py)",
+    )
     ap.add_argument("--json", type=Path, default=DEFAULT_JSON, help="where to write the JSON result")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     return ap
@@ -97,6 +103,10 @@ def _child(spec: str) -> int:
     from harness.validation.runs import DEFAULT_LOG
 
     log = load_flight_log(DEFAULT_LOG)
+    if kind != "direct":
+        from harness.batch.compiled import warm_up
+
+        warm_up()  # numba compiles the lanes' kernels once per process (timed apart: compile_s)
     c0, t0 = time.process_time(), time.perf_counter()
     if kind == "direct":
         from harness.validation.configurations import CONFIGURATIONS
@@ -132,6 +142,21 @@ def _spawn(spec: str) -> subprocess.Popen:
     env = {**os.environ, **ONE_CORE_ENV}
     cmd = [sys.executable, str(Path(__file__).resolve()), "--child", spec]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=REPO)
+
+
+def _spawn_crazyflow(python: str, n: int, duration_s: float) -> subprocess.Popen:
+    """crazyflow_case.py in the other environment, with the validation flight's setpoint at each second."""
+    from harness.cosim.setpoints import load_setpoints
+    from harness.validation.runs import DEFAULT_LOG
+
+    schedule, _ = load_setpoints(DEFAULT_LOG)
+    per_second = []
+    for k in range(round(duration_s)):
+        sp = schedule.at(k * 1000)
+        per_second.append([sp.x, sp.y, sp.z, sp.yaw] if sp.active else [0.0, 0.0, 0.5, 0.0])
+    cmd = [python, str(Path(__file__).with_name("crazyflow_case.py")), str(n), str(duration_s)]
+    cmd.append(json.dumps(per_second))
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
 
 
 def _collect(proc: subprocess.Popen, spec: str) -> dict:
@@ -179,6 +204,17 @@ def run(args: argparse.Namespace) -> dict:
             entry = {"config": config, "case": kind, **_summary(raw, args.duration)}
             result["cases"].append(entry)
             print(_row(entry), flush=True)
+    if args.crazyflow:
+        for n in lanes:
+            spec = f"crazyflow:{n}"
+            raw = _collect(_spawn_crazyflow(args.crazyflow, n, args.duration), spec)
+            entry = {
+                "config": f"crazyflow {raw.pop('crazyflow')}",
+                "case": "crazyflow",
+                **_summary(raw, args.duration),
+            }
+            result["cases"].append(entry)
+            print(_row(entry), flush=True)
     if args.sweep:
         t0 = time.perf_counter()
         specs = [f"sweep:firmware-2023.11:{args.sweep_lanes}:{duration_ms}:{k}:2" for k in range(2)]
@@ -200,7 +236,9 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def _row(e: dict) -> str:
-    what = "scalar direct path" if e["case"] == "direct" else f"batch, {e['lanes']} lanes"
+    what = {"direct": "scalar direct path", "crazyflow": f"JAX, {e['lanes']} worlds"}.get(
+        e["case"], f"batch, {e['lanes']} lanes"
+    )
     return (
         f"| {e['config']} | {what} | {e['wall_s']:.1f} | {e['cpu_s']:.1f} | {e['real_time_factor']:.0f}x "
         f"| {e['real_time_factor_cpu']:.0f}x | {e['us_per_lane_tick']:.3f} | {e['us_per_lane_tick_cpu']:.3f} "

@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from crazyflie_plant import kernels
 from crazyflie_plant.battery import DOUBLE_EXP, POLY_COEFFS
 from crazyflie_plant.effects import StageStructure
 from crazyflie_plant.model import _invert3
@@ -224,6 +225,7 @@ class BatchPlant(Lanes):
         inertia = (self.ixx, self.iyy, self.izz, self.ixy, self.ixz, self.iyz)
         body = (*inertia, self.j11, self.j12, self.j13, self.j22, self.j23, self.j33, self.inv_m, self.g)
         self.body = np.stack(body, axis=1)
+        self.body_columns = body
 
     # ------------------------------------------------------------------ state
     def voltage(self, t: float):
@@ -284,26 +286,8 @@ class BatchPlant(Lanes):
             self.update_outputs(t + h)
 
     def _rates(self, f, tx, ty, tz, qw, qx, qy, qz, wp, wq, wr):
-        hx = self.ixx * wp + self.ixy * wq + self.ixz * wr
-        hy = self.ixy * wp + self.iyy * wq + self.iyz * wr
-        hz = self.ixz * wp + self.iyz * wq + self.izz * wr
-        ex = tx - (wq * hz - wr * hy)
-        ey = ty - (wr * hx - wp * hz)
-        ez = tz - (wp * hy - wq * hx)
-        ww, xx, yy, zz = qw * qw, qx * qx, qy * qy, qz * qz  # each square once: the same values
-        fs = f * self.inv_m / (ww + xx + yy + zz)
-        return (
-            fs * 2.0 * (qx * qz + qw * qy),
-            fs * 2.0 * (qy * qz - qw * qx),
-            fs * (ww - xx - yy + zz) - self.g,
-            -0.5 * (qx * wp + qy * wq + qz * wr),
-            0.5 * (qw * wp + qy * wr - qz * wq),
-            0.5 * (qw * wq - qx * wr + qz * wp),
-            0.5 * (qw * wr + qx * wq - qy * wp),
-            self.j11 * ex + self.j12 * ey + self.j13 * ez,
-            self.j12 * ex + self.j22 * ey + self.j23 * ez,
-            self.j13 * ex + self.j23 * ey + self.j33 * ez,
-        )
+        """kernels.rates on arrays (plain arithmetic: the scalar kernel serves arrays as it is)."""
+        return kernels.rates(self.body_columns, f, tx, ty, tz, qw, qx, qy, qz, wp, wq, wr)
 
     def _step_constants(self, dt: float) -> tuple:
         return (
