@@ -27,6 +27,7 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -156,7 +157,9 @@ def _spawn_crazyflow(python: str, n: int, duration_s: float) -> subprocess.Popen
         per_second.append([sp.x, sp.y, sp.z, sp.yaw] if sp.active else [0.0, 0.0, 0.5, 0.0])
     cmd = [python, str(Path(__file__).with_name("crazyflow_case.py")), str(n), str(duration_s)]
     cmd.append(json.dumps(per_second))
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    # cwd: a scratch folder, as MuJoCo writes its log file into the current directory
+    scratch = Path(tempfile.mkdtemp(prefix="bench-crazyflow-"))
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=scratch)
 
 
 def _collect(proc: subprocess.Popen, spec: str) -> dict:

@@ -45,7 +45,10 @@ def quat_to_euler(qw: float, qx: float, qy: float, qz: float) -> tuple[float, fl
     r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
     r21 = 2.0 * (qx * qy + qw * qz)
     r11 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    r31 = min(1.0, max(-1.0, r31))
+    # min(1.0, max(-1.0, r31)) written as comparisons (a NaN gives -1.0 as with Python's max), so that the
+    # batched engine compiles this very function (harness/batch/compiled.py)
+    r31 = r31 if r31 > -1.0 else -1.0
+    r31 = r31 if r31 < 1.0 else 1.0
     return math.atan2(r32, r33), -math.asin(r31), math.atan2(r21, r11)
 
 

@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 import numba
 import numpy as np
-from crazyflie_plant import ground, kernels, rotors
+from crazyflie_plant import ground, kernels, rigid_body, rotors
 
 _OPTIONS = {"nogil": True, "cache": False, "fastmath": False, "error_model": "numpy"}
 
@@ -35,6 +35,7 @@ def _plant_kernels() -> dict[str, Callable]:
         "_against_spin": compile_kernel(rotors.yaw_sums, {}),
         "touchdown": compile_kernel(ground.touchdown, {}),
         "rates": compile_kernel(kernels.rates, {}),
+        "quat_to_euler": compile_kernel(rigid_body.quat_to_euler, {}),
     }
     stage = {
         "effects_derivative": compile_kernel(kernels.effects_derivative, leaves),
@@ -53,11 +54,13 @@ def _plant_kernels() -> dict[str, Callable]:
 PLANT = _plant_kernels()
 _rk4_substep = PLANT["rk4_substep"]
 _effects_substep = PLANT["effects_substep"]
+_quat_to_euler = PLANT["quat_to_euler"]
 
 
 @numba.njit(**_OPTIONS)
-def rk4_lanes(body, motors, y, on_ground, s, dt, lag, has_ground):  # noqa: ANN001, ANN201 - compiled
-    """kernels.rk4_substep on every lane, over len(s) substeps, in place.
+def rk4_lanes(body, motors, y, on_ground, s, dt, lag, has_ground, euler):  # noqa: ANN001, ANN201 - compiled
+    """kernels.rk4_substep on every lane, over len(s) substeps, in place; euler (3, N) gets the lanes' roll,
+    pitch and yaw after them (rigid_body.quat_to_euler).
 
     body (N, 14), motors (N, 14): the kernel's tuples per lane (kernels.py's layout); y (17, N): the state,
     one row per component; on_ground (N,) bool; s (substeps, 3, N): V/V_nominal at each substep's start,
@@ -78,11 +81,12 @@ def rk4_lanes(body, motors, y, on_ground, s, dt, lag, has_ground):  # noqa: ANN0
         for j in range(17):
             y[j, i] = yt[j]
         on_ground[i] = g
+        euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
 
 
 @numba.njit(**_OPTIONS)
-def effects_lanes(effects, body, structure, y, on_ground, speeds, dt, weight, has_ground):  # noqa: ANN001, ANN201
-    """kernels.effects_substep on every lane, over len(speeds) substeps, in place.
+def effects_lanes(effects, body, structure, y, on_ground, speeds, dt, weight, has_ground, euler):  # noqa: ANN001, ANN201
+    """kernels.effects_substep on every lane, over len(speeds) substeps, in place; euler (3, N) as rk4_lanes.
 
     effects (N, 17), body (N, 14): the kernels' constants per lane; structure (lag, drag, parasitic);
     y (17, N) the state, one row per component; on_ground (N,) bool; speeds (substeps, 3, 4, N): the
@@ -110,6 +114,7 @@ def effects_lanes(effects, body, structure, y, on_ground, speeds, dt, weight, ha
         for j in range(17):
             y[j, i] = yt[j]
         on_ground[i] = g
+        euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
 
 
 def warm_up() -> None:
@@ -117,10 +122,10 @@ def warm_up() -> None:
     n = 1
     rk4_lanes(
         np.ones((n, 14)), np.zeros((n, 14)), np.zeros((17, n)), np.zeros(n, dtype=bool),
-        np.ones((1, 3, n)), 0.001, False, True,
+        np.ones((1, 3, n)), 0.001, False, True, np.zeros((3, n)),
     )  # fmt: skip
     for structure in ((False, False, False), (True, True, True)):
         effects_lanes(
             np.zeros((n, 17)), np.ones((n, 14)), structure, np.zeros((17, n)), np.zeros(n, dtype=bool),
-            np.ones((1, 3, 4, n)), 0.001, np.ones(n), True,
+            np.ones((1, 3, 4, n)), 0.001, np.ones(n), True, np.zeros((3, n)),
         )  # fmt: skip

@@ -125,10 +125,9 @@ class BatchEffectsPlant(BatchPlant):
         n = max(1, math.ceil(h / self.kind.dt_max - 1e-9))
         dt = h / n
         with np.errstate(all="ignore"):  # a diverging lane may overflow; it is stopped by the engine
-            self._run_rk4(t, dt, n)
-            self.update_outputs(t + h)
+            self.update_outputs(t + h, self._run_rk4(t, dt, n))
 
-    def _run_rk4(self, t: float, dt: float, n: int) -> None:
+    def _run_rk4(self, t: float, dt: float, n: int) -> np.ndarray:
         # the scalar model's own substep (crazyflie_plant.kernels.effects_substep), compiled, on every lane;
         # the steady-state speeds at the stage voltages come in from the laws above
         volt, speeds, k = self.volt, self._speeds, self.kind
@@ -143,18 +142,22 @@ class BatchEffectsPlant(BatchPlant):
         y = np.array([getattr(self, name) for name in STATE])
         on_ground = self.on_ground.copy()
         structure = (k.lag, k.drag, k.parasitic)
+        euler = np.empty((3, self.mass.shape[0]))
         effects_lanes(
-            self.effects, self.body, structure, y, on_ground, stage_speeds, dt, self.weight, k.ground
+            self.effects, self.body, structure, y, on_ground, stage_speeds, dt, self.weight, k.ground, euler
         )
         for name, row in zip(STATE, y, strict=True):
             setattr(self, name, row)
         self.on_ground = on_ground
+        return euler
 
     # ------------------------------------------------------------------ outputs
-    def update_outputs(self, t: float) -> None:
+    def update_outputs(self, t: float, euler: np.ndarray | None = None) -> None:
         self._t_out = t
         self.x, self.y, self.z = self.px, self.py, self.pz
-        self.roll, self.pitch, self.yaw = quat_to_euler(self.qw, self.qx, self.qy, self.qz)
+        self.roll, self.pitch, self.yaw = (
+            quat_to_euler(self.qw, self.qx, self.qy, self.qz) if euler is None else euler
+        )
         self.p, self.q, self.r = self.wp, self.wq, self.wr
         v = self.volt(t, self.shaft_power())
         self.vbat = v if isinstance(v, np.ndarray) else np.full(self.mass.shape, v)

@@ -281,9 +281,9 @@ class BatchPlant(Lanes):
         with np.errstate(all="ignore"):  # a diverging lane may overflow; it is stopped by the engine
             if self.kind.attitude == "seed-per-ms":
                 self._run_seed(t, dt, n)
+                self.update_outputs(t + h)
             else:
-                self._run_rk4(t, dt, n)
-            self.update_outputs(t + h)
+                self.update_outputs(t + h, self._run_rk4(t, dt, n))
 
     def _rates(self, f, tx, ty, tz, qw, qx, qy, qz, wp, wq, wr):
         """kernels.rates on arrays (plain arithmetic: the scalar kernel serves arrays as it is)."""
@@ -295,7 +295,8 @@ class BatchPlant(Lanes):
             self.base, 0.5 * dt, dt / 6.0,
         )  # fmt: skip
 
-    def _run_rk4(self, t: float, dt: float, n: int) -> None:
+    def _run_rk4(self, t: float, dt: float, n: int) -> np.ndarray:
+        """The substeps; returns (roll, pitch, yaw) after them, (3, N), computed in the same compiled loop."""
         # the scalar model's own substep (crazyflie_plant.kernels.rk4_substep), compiled, on every lane
         inv_vn, h2, lanes = self.inv_vn, 0.5 * dt, self.mass.shape[0]
         s = np.empty((n, 3, lanes))
@@ -311,10 +312,12 @@ class BatchPlant(Lanes):
         )
         y = np.array([getattr(self, name) for name in STATE])
         on_ground = self.on_ground.copy()
-        rk4_lanes(self.body, motors, y, on_ground, s, dt, self.kind.lag, self.kind.ground)
+        euler = np.empty((3, lanes))
+        rk4_lanes(self.body, motors, y, on_ground, s, dt, self.kind.lag, self.kind.ground, euler)
         for name, row in zip(STATE, y, strict=True):
             setattr(self, name, row)
         self.on_ground = on_ground
+        return euler
 
     def _commit(self, new: dict, rest) -> None:
         """Store a substep's body state: resting lanes keep theirs, lanes below the floor touch down."""
@@ -388,9 +391,12 @@ class BatchPlant(Lanes):
             self._commit(new, rest)
 
     # ------------------------------------------------------------------ outputs
-    def update_outputs(self, t: float) -> None:
+    def update_outputs(self, t: float, euler: np.ndarray | None = None) -> None:
+        """The outputs at t; euler: (roll, pitch, yaw) from the compiled loop, else computed here."""
         self.x, self.y, self.z = self.px, self.py, self.pz
-        self.roll, self.pitch, self.yaw = quat_to_euler(self.qw, self.qx, self.qy, self.qz)
+        self.roll, self.pitch, self.yaw = (
+            quat_to_euler(self.qw, self.qx, self.qy, self.qz) if euler is None else euler
+        )
         self.p, self.q, self.r = self.wp, self.wq, self.wr
         v = self.voltage(t)
         self.vbat = v if isinstance(v, np.ndarray) else np.full(self.mass.shape, v)
