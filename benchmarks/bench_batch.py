@@ -15,7 +15,12 @@ OpenMP pinned to one thread), so it uses one core; it is not bound to a given CP
 would only add waiting. `--sweep` also times a 1000-flight gain sweep (pid_rate.roll_kp x pid_rate.roll_kd,
 40 x 25) of the same flight as 2 processes x 500 lanes, the two cores of this machine. The machine's load
 average is recorded at start and end: other jobs share these cores, and the CPU seconds are the steadier
-figure.
+figure. The batch children compile the lanes' kernels (numba, harness/batch/compiled.py) before the clock
+starts: about 5 s of CPU once per process, not part of the figures.
+
+`--crazyflow PYTHON` adds crazyflow (JAX on the CPU) at the same lane counts and flight length, run by the
+Python of a separate environment where it is installed (benchmarks/crazyflow_case.py; never a dependency
+of this project). JAX uses more than one thread, so its CPU seconds include all of them.
 Nothing here is asserted by a test.
 """
 
