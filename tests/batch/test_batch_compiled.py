@@ -4,6 +4,8 @@ detector is shown to see one where fastmath allows it."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numba
 import pytest
 
@@ -24,10 +26,24 @@ def test_no_fma_in_the_compiled_plant() -> None:
     assert not any(counts.values()), counts
 
 
+def test_the_lanes_run_the_scalar_models_own_code() -> None:
+    # written once: each compiled kernel is the model package's function object's code, not a copy
+    from crazyflie_plant import ground, kernels, rigid_body, rotors
+
+    sources = {
+        "rk4_substep": kernels.rk4_substep, "effects_substep": kernels.effects_substep,
+        "effects_derivative": kernels.effects_derivative, "rates": kernels.rates,
+        "touchdown": ground.touchdown, "quat_to_euler": rigid_body.quat_to_euler,
+        "_wrench": rotors.body_wrench, "_lag_stages": rotors.lag_stages,
+    }  # fmt: skip
+    for name, func in sources.items():
+        assert compiled.PLANT[name].py_func.__code__ is func.__code__, name
+
+
 def test_the_detector_sees_a_contracted_multiply_add() -> None:
-    with open("/proc/cpuinfo") as f:
-        if " fma " not in f.read():
-            pytest.skip("this CPU has no FMA instructions")
+    cpuinfo = Path("/proc/cpuinfo")
+    if not cpuinfo.exists() or " fma " not in cpuinfo.read_text():
+        pytest.skip("no FMA instructions on this CPU (or no /proc/cpuinfo to tell)")
 
     @numba.njit(fastmath=True)
     def muladd(a, b, c):  # noqa: ANN001, ANN202
