@@ -1,0 +1,131 @@
+"""The models' scalar kernels compiled with numba, and the loops that run them over the lanes.
+
+The kernels are the scalar models' own functions (crazyflie_plant.kernels): plain Python over floats, which
+the FMUs run as they are. Here each one is compiled in nopython mode with the other kernels it calls bound
+to their compiled versions under the same global names, so a lane runs the scalar model's arithmetic,
+operation for operation. No fastmath: numba then emits IEEE operations in source order and LLVM contracts
+no multiply-add into an FMA (tests/batch/test_batch_compiled.py checks the machine code), and math.sqrt,
+sin, cos and atan2 are the C library's, as Python's math module calls them.
+"""
+
+from __future__ import annotations
+
+import types
+from collections.abc import Callable
+
+import numba
+import numpy as np
+from crazyflie_plant import ground, kernels, rigid_body, rotors
+
+_OPTIONS = {"nogil": True, "cache": False, "fastmath": False, "error_model": "numpy"}
+
+
+def compile_kernel(func: Callable, callees: dict[str, Callable]) -> Callable:
+    """func compiled by numba with the globals named in callees replaced by those (compiled) functions."""
+    globals_ = dict(func.__globals__)
+    globals_.update(callees)
+    clone = types.FunctionType(func.__code__, globals_, func.__name__, func.__defaults__, func.__closure__)
+    return numba.njit(**_OPTIONS)(clone)
+
+
+def _plant_kernels() -> dict[str, Callable]:
+    leaves = {
+        "_wrench": compile_kernel(rotors.body_wrench, {}),
+        "_lag_stages": compile_kernel(rotors.lag_stages, {}),
+        "_against_spin": compile_kernel(rotors.yaw_sums, {}),
+        "touchdown": compile_kernel(ground.touchdown, {}),
+        "rates": compile_kernel(kernels.rates, {}),
+        "quat_to_euler": compile_kernel(rigid_body.quat_to_euler, {}),
+    }
+    stage = {
+        "effects_derivative": compile_kernel(kernels.effects_derivative, leaves),
+        "advance": compile_kernel(kernels.advance, {}),
+        "combine": compile_kernel(kernels.combine, {}),
+        "held": compile_kernel(kernels.held, {}),
+    }
+    return {
+        **leaves,
+        **stage,
+        "rk4_substep": compile_kernel(kernels.rk4_substep, leaves),
+        "effects_substep": compile_kernel(kernels.effects_substep, {**leaves, **stage}),
+    }
+
+
+PLANT = _plant_kernels()
+_rk4_substep = PLANT["rk4_substep"]
+_effects_substep = PLANT["effects_substep"]
+_quat_to_euler = PLANT["quat_to_euler"]
+
+
+@numba.njit(**_OPTIONS)
+def rk4_lanes(body, motors, y, on_ground, s, dt, lag, has_ground, euler):  # noqa: ANN001, ANN201 - compiled
+    """kernels.rk4_substep on every lane, over len(s) substeps, in place; euler (3, N) gets the lanes' roll,
+    pitch and yaw after them (rigid_body.quat_to_euler).
+
+    body (N, 14), motors (N, 14): the kernel's tuples per lane (kernels.py's layout); y (17, N): the state,
+    one row per component; on_ground (N,) bool; s (substeps, 3, N): V/V_nominal at each substep's start,
+    middle and end."""
+    for i in range(y.shape[1]):
+        b = body[i]
+        m = motors[i]
+        bt = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13])
+        mt = (m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13])
+        v = y[:, i]
+        yt = (
+            v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
+            v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16],
+        )  # fmt: skip
+        g = on_ground[i]
+        for k in range(s.shape[0]):
+            yt, g = _rk4_substep(bt, mt, yt, s[k, 0, i], s[k, 1, i], s[k, 2, i], dt, lag, g, has_ground)
+        for j in range(17):
+            y[j, i] = yt[j]
+        on_ground[i] = g
+        euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+
+
+@numba.njit(**_OPTIONS)
+def effects_lanes(effects, body, structure, y, on_ground, speeds, dt, weight, has_ground, euler):  # noqa: ANN001, ANN201
+    """kernels.effects_substep on every lane, over len(speeds) substeps, in place; euler (3, N) as rk4_lanes.
+
+    effects (N, 17), body (N, 14): the kernels' constants per lane; structure (lag, drag, parasitic);
+    y (17, N) the state, one row per component; on_ground (N,) bool; speeds (substeps, 3, 4, N): the
+    steady-state speeds at each substep's start, middle and end; weight (N,) m·g."""
+    for i in range(y.shape[1]):
+        e = effects[i]
+        b = body[i]
+        et = (
+            e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], e[8],
+            e[9], e[10], e[11], e[12], e[13], e[14], e[15], e[16],
+        )  # fmt: skip
+        bt = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13])
+        v = y[:, i]
+        yt = (
+            v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
+            v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16],
+        )  # fmt: skip
+        g = on_ground[i]
+        for k in range(speeds.shape[0]):
+            sp = speeds[k]
+            sa = (sp[0, 0, i], sp[0, 1, i], sp[0, 2, i], sp[0, 3, i])
+            sb = (sp[1, 0, i], sp[1, 1, i], sp[1, 2, i], sp[1, 3, i])
+            sc = (sp[2, 0, i], sp[2, 1, i], sp[2, 2, i], sp[2, 3, i])
+            yt, g = _effects_substep(et, bt, structure, yt, sa, sb, sc, dt, weight[i], g, has_ground)
+        for j in range(17):
+            y[j, i] = yt[j]
+        on_ground[i] = g
+        euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+
+
+def warm_up() -> None:
+    """Compile the lane loops now (a few seconds, once per process) rather than inside the first tick."""
+    n = 1
+    rk4_lanes(
+        np.ones((n, 14)), np.zeros((n, 14)), np.zeros((17, n)), np.zeros(n, dtype=bool),
+        np.ones((1, 3, n)), 0.001, False, True, np.zeros((3, n)),
+    )  # fmt: skip
+    for structure in ((False, False, False), (True, True, True)):
+        effects_lanes(
+            np.zeros((n, 17)), np.ones((n, 14)), structure, np.zeros((17, n)), np.zeros(n, dtype=bool),
+            np.ones((1, 3, 4, n)), 0.001, np.ones(n), True, np.zeros((3, n)),
+        )  # fmt: skip

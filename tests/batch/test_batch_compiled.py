@@ -1,0 +1,53 @@
+"""The compiled lanes run the scalar kernels' IEEE operations as written: no multiply-add is contracted into
+an FMA (one rounding instead of two would change the lanes' bits against the FMUs' plain Python), and the
+detector is shown to see one where fastmath allows it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numba
+import pytest
+
+from harness.batch import compiled
+
+_FMA = ("vfmadd", "vfmsub", "vfnmadd", "vfnmsub")
+
+
+def _fma_count(dispatcher) -> int:
+    asm = "\n".join(dispatcher.inspect_asm().values())
+    return sum(asm.count(op) for op in _FMA)
+
+
+def test_no_fma_in_the_compiled_plant() -> None:
+    compiled.warm_up()
+    counts = {"rk4_lanes": _fma_count(compiled.rk4_lanes)}
+    counts.update({name: _fma_count(f) for name, f in compiled.PLANT.items()})
+    assert not any(counts.values()), counts
+
+
+def test_the_lanes_run_the_scalar_models_own_code() -> None:
+    # written once: each compiled kernel is the model package's function object's code, not a copy
+    from crazyflie_plant import ground, kernels, rigid_body, rotors
+
+    sources = {
+        "rk4_substep": kernels.rk4_substep, "effects_substep": kernels.effects_substep,
+        "effects_derivative": kernels.effects_derivative, "rates": kernels.rates,
+        "touchdown": ground.touchdown, "quat_to_euler": rigid_body.quat_to_euler,
+        "_wrench": rotors.body_wrench, "_lag_stages": rotors.lag_stages,
+    }  # fmt: skip
+    for name, func in sources.items():
+        assert compiled.PLANT[name].py_func.__code__ is func.__code__, name
+
+
+def test_the_detector_sees_a_contracted_multiply_add() -> None:
+    cpuinfo = Path("/proc/cpuinfo")
+    if not cpuinfo.exists() or " fma " not in cpuinfo.read_text():
+        pytest.skip("no FMA instructions on this CPU (or no /proc/cpuinfo to tell)")
+
+    @numba.njit(fastmath=True)
+    def muladd(a, b, c):  # noqa: ANN001, ANN202
+        return a * b + c
+
+    muladd(1.0, 2.0, 3.0)
+    assert _fma_count(muladd) > 0
