@@ -22,7 +22,6 @@ import shutil
 import site
 import subprocess
 import sys
-import sysconfig
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +30,7 @@ import fmpy
 from fmpy import extract, read_model_description
 
 from harness.compliance.result import CheckResult
+from harness.fmu_loader import shared_libpython
 from harness.resources import fixture_source
 
 HOST_SRC = fixture_source("c_host") / "fmi2_host.c"
@@ -46,14 +46,8 @@ HOVER_Z_M = 0.5
 HOVER_TOL_M = 0.02
 
 
-def libpython() -> Path | None:
-    """The shared libpython of the running interpreter, or None if it was built without one."""
-    name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY")
-    libdir = sysconfig.get_config_var("LIBDIR")
-    if not name or not libdir or not sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        return None
-    path = Path(libdir) / name
-    return path if path.is_file() else None
+# the running interpreter's shared libpython (None without one): the loader's own look-up, not a copy
+libpython = shared_libpython
 
 
 def host_environment() -> dict[str, str]:
