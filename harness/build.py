@@ -158,15 +158,9 @@ def fix_model_description(xml: bytes, units: dict[str, str], fmu_name: str) -> b
                     "tunable variability (FMI 2.0 forbids continuous)"
                 )
     if used_units:
-        unit_defs = ET.Element("UnitDefinitions")
-        for unit in used_units:
-            unit_el = ET.SubElement(unit_defs, "Unit", {"name": unit})
-            base = _BASE_UNITS.get(unit)
-            if base:
-                ET.SubElement(unit_el, "BaseUnit", base)
         # FMI 2.0 schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
         index = list(root).index(root.find("CoSimulation")) + 1
-        root.insert(index, unit_defs)
+        root.insert(index, unit_definitions(used_units))
     outputs = root.find("ModelStructure/Outputs")
     if outputs is not None:
         for unknown in outputs.findall("Unknown"):
@@ -175,16 +169,32 @@ def fix_model_description(xml: bytes, units: dict[str, str], fmu_name: str) -> b
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def rewrite_model_description(path: Path, units: dict[str, str], fmu_name: str) -> None:
-    """Apply fix_model_description to the FMU at path, in place (also used for test and benchmark FMUs)."""
+def unit_definitions(units: list[str]) -> ET.Element:
+    """<UnitDefinitions> of the units in order, each with its SI BaseUnit where _BASE_UNITS has one."""
+    unit_defs = ET.Element("UnitDefinitions")
+    for unit in units:
+        unit_el = ET.SubElement(unit_defs, "Unit", {"name": unit})
+        base = _BASE_UNITS.get(unit)
+        if base:
+            ET.SubElement(unit_el, "BaseUnit", base)
+    return unit_defs
+
+
+def edit_model_description(path: Path, edit: Any) -> None:
+    """Apply edit(xml_bytes) -> xml_bytes to the modelDescription.xml of the FMU at path, in place."""
     buffer = io.BytesIO()
     with zipfile.ZipFile(path) as src, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             data = src.read(item.filename)
             if item.filename == "modelDescription.xml":
-                data = fix_model_description(data, units, fmu_name)
+                data = edit(data)
             dst.writestr(item.filename, data)
     path.write_bytes(buffer.getvalue())
+
+
+def rewrite_model_description(path: Path, units: dict[str, str], fmu_name: str) -> None:
+    """Apply fix_model_description to the FMU at path, in place (also used for test and benchmark FMUs)."""
+    edit_model_description(path, lambda xml: fix_model_description(xml, units, fmu_name))
     # pythonfmu 0.7.0's export library frees its Python state twice at exit (tools/pythonfmu_export)
     patch_fmu(path)
 

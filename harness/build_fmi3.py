@@ -24,7 +24,6 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from harness.build import (
-    _BASE_UNITS,
     GLUE,
     BuildError,
     FittedPlant,
@@ -32,7 +31,9 @@ from harness.build import (
     _write_documentation,
     _write_fitted,
     adapter_units,
+    edit_model_description,
     stage,
+    unit_definitions,
 )
 from harness.fmu_loader import LOADER3_SRC, PYTHON_START_SRC, install_loader
 
@@ -100,33 +101,13 @@ def fix_model_description3(
     for stale in root.findall("UnitDefinitions"):
         root.remove(stale)
     if used:
-        unit_defs = ET.Element("UnitDefinitions")
-        for unit in used:
-            unit_el = ET.SubElement(unit_defs, "Unit", {"name": unit})
-            base = _BASE_UNITS.get(unit)
-            if base:
-                ET.SubElement(unit_el, "BaseUnit", base)
         # FMI 3.0 schema order: ModelExchange, CoSimulation, ScheduledExecution, UnitDefinitions, ...
         index = list(root).index(root.find("CoSimulation")) + 1
-        root.insert(index, unit_defs)
+        root.insert(index, unit_definitions(used))
     for output in root.iterfind("ModelStructure/Output"):
         output.set("dependencies", "")
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-
-
-def _rewrite(path: Path, edit) -> None:
-    import io
-    import zipfile
-
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(path) as src, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = edit(data)
-            dst.writestr(item.filename, data)
-    path.write_bytes(buffer.getvalue())
 
 
 def _adapter_ranges(script: Path, class_name: str) -> dict[str, tuple[int, int]]:
@@ -179,7 +160,7 @@ def build_fmu3(source: FmuSource, dest: Path, fitted: FittedPlant | None = None)
                 canSerializeFMUState=True,
             )
         )
-        _rewrite(built, lambda xml: fix_model_description3(xml, units, ranges, source.name))
+        edit_model_description(built, lambda xml: fix_model_description3(xml, units, ranges, source.name))
         # the project's FMI 3.0 loader as the binary, as in the 2.0 edition: no environment needed
         install_loader(built, source.name, fmi=3)
         target = dest / f"{source.name}.fmu"

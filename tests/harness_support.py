@@ -8,9 +8,7 @@ the one with the exit fix (harness.pythonfmu_export), since pytest loads them in
 
 from __future__ import annotations
 
-import io
 import tempfile
-import zipfile
 from pathlib import Path
 
 # Imported here, at collection time, on purpose: once a pythonfmu FMU has run in this process, `pythonfmu`
@@ -18,6 +16,7 @@ from pathlib import Path
 # their shared library.
 from pythonfmu import FmuBuilder
 
+from harness.build import edit_model_description
 from harness.resources import fixture_source
 
 REPO = Path(__file__).resolve().parents[1]
@@ -26,14 +25,7 @@ FIXTURE_CONTROLLER = fixture_source("py_fixtures") / "CfFixtureController.py"
 
 def rewrite_model_description(fmu: Path, edit) -> None:
     """Apply edit(xml_bytes) -> xml_bytes to an FMU's modelDescription.xml in place."""
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = edit(data)
-            dst.writestr(item.filename, data)
-    fmu.write_bytes(buffer.getvalue())
+    edit_model_description(fmu, edit)
 
 
 def build_pythonfmu(script: Path, dest: Path, units: dict[str, str]) -> Path:
