@@ -64,7 +64,7 @@ else:
 KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 _ALL = object()  # a set plan's marker for "through each variable's own setter" (see Slave._set_plan)
-STATE_VERSION = 1
+STATE_VERSION = 2  # 2: numpy float arrays (the twin's kernel-form state)
 OVERRIDES = "overrides"
 OVERRIDES_DOC = (
     "name=value;... applied after the preset or release, also when a value equals its declared start "
@@ -506,7 +506,8 @@ class AttributeAccess:
 # A serialised FMU state is UTF-8 JSON: {"format": "crazyflie-fmi-twin state", "fmu": <class name>,
 # "version": 1, "state": <value>}. Values: null, booleans, integers and strings as themselves; lists as
 # lists; a Python float as {"f": float.hex()} (a NaN as "nan:" and its 8 bytes in hex, which keeps its
-# payload), a numpy float32 as {"f32": its 32 bits as an integer}, a numpy float64 as {"f64": hex}, a tuple
+# payload), a numpy float32 as {"f32": its 32 bits as an integer}, a numpy float64 as {"f64": hex}, a 1-D
+# numpy float32 array as {"a32": [bits, ...]} and a float64 one as {"a64": [hex, ...]}, a tuple
 # as {"t": [...]}, a dict as {"d": [[key, value], ...]}, and an instance of one of the FMU's own model
 # classes as {"o": "module:Class", "a": {attribute: value}}. Nothing else can be written or read: restoring
 # creates only these values and instances of classes the FMU's model package already defines (no import,
@@ -557,6 +558,10 @@ def _to_json(value: Any) -> Any:
         return {"f": _hex(value)}
     if isinstance(value, list):
         return [_to_json(v) for v in value]
+    if isinstance(value, np.ndarray) and value.ndim == 1 and value.dtype == np.float32:
+        return {"a32": [int(b) for b in value.view(np.uint32)]}
+    if isinstance(value, np.ndarray) and value.ndim == 1 and value.dtype == np.float64:
+        return {"a64": [_hex(float(v)) for v in value]}
     if isinstance(value, tuple):
         return {"t": [_to_json(v) for v in value]}
     if isinstance(value, dict):
@@ -581,6 +586,14 @@ def _from_json(value: Any, classes: dict[str, type]) -> Any:
         return np.float64(_unhex(value["f64"]))
     if "f32" in value and isinstance(value["f32"], int) and 0 <= value["f32"] < 2**32:
         return np.array(value["f32"], dtype=np.uint32).view(np.float32)[()]
+    if "a32" in value and isinstance(value["a32"], list):
+        if not all(isinstance(b, int) and 0 <= b < 2**32 for b in value["a32"]):
+            raise ValueError("a float32 array in the state holds something other than 32-bit patterns")
+        return np.array(value["a32"], dtype=np.uint32).view(np.float32)
+    if "a64" in value and isinstance(value["a64"], list):
+        if not all(isinstance(h, str) for h in value["a64"]):
+            raise ValueError("a float64 array in the state holds something other than hex floats")
+        return np.array([_unhex(h) for h in value["a64"]], dtype=np.float64)
     if "t" in value and isinstance(value["t"], list):
         return tuple(_from_json(v, classes) for v in value["t"])
     if "d" in value and isinstance(value["d"], list):
@@ -615,5 +628,6 @@ def decode_state(blob: bytes, fmu: str, classes: dict[str, type]) -> Any:
     if document.get("fmu") != fmu:
         raise ValueError(f"the state is of FMU {document.get('fmu')!r}, not {fmu}")
     if document.get("version") != STATE_VERSION:
-        raise ValueError(f"state format version {document.get('version')!r} unknown (this FMU reads 1)")
+        version = document.get("version")
+        raise ValueError(f"state format version {version!r} unknown (this FMU reads {STATE_VERSION})")
     return _from_json(document.get("state"), classes)

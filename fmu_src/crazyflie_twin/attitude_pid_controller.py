@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from .pid import PidObject, _wrap, pid_init, pid_reset, pid_update
+from .pid import DESIRED, ERROR, I_LIMIT, K180, K360, new_pid, pid_init, pid_reset, pid_update, wrap180
 
 ATTITUDE_RATE = 500
 
@@ -72,7 +72,7 @@ class AttitudePidController:
         self.cast_floor = profile.cast_floor
 
         def new():
-            return PidObject(num, profile.d_on_measurement, profile.integral_limit_on_state)
+            return new_pid(num, profile.d_on_measurement, profile.integral_limit_on_state)
 
         self.pid_roll, self.pid_pitch, self.pid_yaw = new(), new(), new()
         self.pid_roll_rate, self.pid_pitch_rate, self.pid_yaw_rate = new(), new(), new()
@@ -80,7 +80,6 @@ class AttitudePidController:
 
     def attitude_controller_init(self, update_dt, params: dict[str, float]) -> None:
         """Gains from the pid_rate / pid_attitude parameters; attitude and rate D-filters are off (CF2)."""
-        num = type(self.zero)
         rate = float(ATTITUDE_RATE)
         for pid, group, axis, limit, cutoff in (
             (
@@ -113,35 +112,31 @@ class AttitudePidController:
                 pid, 0.0, params[g + "_kp"], params[g + "_ki"], params[g + "_kd"], params[g + "_kff"],
                 update_dt, rate, cutoff, False,
             )  # fmt: skip
-            pid.i_limit = num(limit)
+            pid[I_LIMIT] = limit
 
     def attitude_controller_correct_attitude_pid(
         self, roll_actual, pitch_actual, yaw_actual, desired, rate_out
     ):
         """Attitude angles (deg) and desired angles -> desired rates (deg/s), written into rate_out."""
-        self.pid_roll.desired = desired.roll
-        rate_out.roll = pid_update(self.pid_roll, roll_actual)
-        self.pid_pitch.desired = desired.pitch
-        rate_out.pitch = pid_update(self.pid_pitch, pitch_actual)
+        rate_out.roll = pid_update(self.pid_roll, desired.roll, roll_actual, False, True)
+        rate_out.pitch = pid_update(self.pid_pitch, desired.pitch, pitch_actual, False, True)
+        pid = self.pid_yaw
         if self.d_on_measurement:
-            self.pid_yaw.desired = desired.yaw
-            rate_out.yaw = pid_update(self.pid_yaw, yaw_actual, is_yaw_angle=True)
+            rate_out.yaw = pid_update(pid, desired.yaw, yaw_actual, True, True)
         else:
             # 2023.11: the wrapped error is set from outside (pidSetError); desired stays 0.
-            pid = self.pid_yaw
-            pid.error = _wrap(desired.yaw - yaw_actual, pid.k180, pid.k360)
-            rate_out.yaw = pid_update(pid, yaw_actual, update_error=False)
+            pid[ERROR] = wrap180(desired.yaw - yaw_actual, pid[K180], pid[K360])
+            rate_out.yaw = pid_update(pid, pid[DESIRED], yaw_actual, False, False)
 
     def attitude_controller_correct_rate_pid(
         self, roll_rate_actual, pitch_rate_actual, yaw_rate_actual, desired
     ):
         cast = saturate_int16_floor if self.cast_floor else saturate_signed_int16
-        self.pid_roll_rate.desired = desired.roll
-        self.roll_output = cast(pid_update(self.pid_roll_rate, roll_rate_actual))
-        self.pid_pitch_rate.desired = desired.pitch
-        self.pitch_output = cast(pid_update(self.pid_pitch_rate, pitch_rate_actual))
-        self.pid_yaw_rate.desired = desired.yaw
-        yaw = pid_update(self.pid_yaw_rate, yaw_rate_actual)
+        roll = pid_update(self.pid_roll_rate, desired.roll, roll_rate_actual, False, True)
+        self.roll_output = cast(roll)
+        pitch = pid_update(self.pid_pitch_rate, desired.pitch, pitch_rate_actual, False, True)
+        self.pitch_output = cast(pitch)
+        yaw = pid_update(self.pid_yaw_rate, desired.yaw, yaw_rate_actual, False, True)
         # The seed negates the double before its int16 conversion, the firmware negates the int16 afterwards
         # (controller_pid); storing -cast(-yaw) lets that one negation serve both.
         self.yaw_output = -cast(-yaw) if self.cast_floor else cast(yaw)

@@ -13,6 +13,7 @@ even steps and position on multiples of 10. The seed-simulink profile has zero-o
 from __future__ import annotations
 
 from .attitude_pid_controller import ATTITUDE_RATE, AttitudePidController
+from .pid import pid_reset
 from .position_controller_pid import POSITION_RATE, PositionController
 from .stabilizer_types import MODE_ABS, MODE_DISABLE, MODE_VELOCITY, MODES_NULL, Attitude
 
@@ -134,15 +135,11 @@ class ControllerPid:
             if mode[3] == MODE_VELOCITY:
                 rd.roll = setpoint.attitude_rate.roll
                 if self.velocity_mode_resets_attitude_pid:
-                    ctl.pid_roll.integ = ctl.pid_roll.error = ctl.pid_roll.prev = ctl.pid_roll.deriv = (
-                        self.zero
-                    )
+                    pid_reset(ctl.pid_roll, self.zero)  # integ, error, prev and deriv to 0
             if mode[4] == MODE_VELOCITY:
                 rd.pitch = setpoint.attitude_rate.pitch
                 if self.velocity_mode_resets_attitude_pid:
-                    ctl.pid_pitch.integ = ctl.pid_pitch.error = ctl.pid_pitch.prev = ctl.pid_pitch.deriv = (
-                        self.zero
-                    )
+                    pid_reset(ctl.pid_pitch, self.zero)
 
             gyro = sensors.gyro
             ctl.attitude_controller_correct_rate_pid(gyro.x, -gyro.y, gyro.z, rd)

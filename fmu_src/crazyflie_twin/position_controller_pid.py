@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
-from .filter import lpf2p_init
+from .filter import lpf2p_clear
 from .libm import cosf, from_bits, sinf
-from .pid import PidObject, constrain, pid_init, pid_reset, pid_update
+from .pid import OUTPUT_LIMIT, PID_LPF, constrain, new_pid, pid_init, pid_reset, pid_update
 from .stabilizer_types import MODE_ABS
 
 POSITION_RATE = 100
@@ -49,7 +49,7 @@ class PositionController:
         num = profile.num
 
         def new():
-            return PidObject(num, profile.d_on_measurement, profile.integral_limit_on_state)
+            return new_pid(num, profile.d_on_measurement, profile.integral_limit_on_state)
 
         self.pid_x, self.pid_y, self.pid_z = new(), new(), new()
         self.pid_vx, self.pid_vy, self.pid_vz = new(), new(), new()
@@ -110,10 +110,10 @@ class PositionController:
     def position_controller(self, attitude, setpoint, state):
         """Writes attitude.roll/pitch (deg) and returns the thrust (counts)."""
         k = self.k
-        self.pid_x.output_limit = self.x_vel_max * k["vel_overhead"]
-        self.pid_y.output_limit = self.y_vel_max * k["vel_overhead"]
+        self.pid_x[OUTPUT_LIMIT] = self.x_vel_max * k["vel_overhead"]
+        self.pid_y[OUTPUT_LIMIT] = self.y_vel_max * k["vel_overhead"]
         z_max = self.z_vel_max if self.z_vel_max > k["half"] else k["half"]  # fmaxf(zVelMax, 0.5f)
-        self.pid_z.output_limit = z_max * k["vel_overhead"]
+        self.pid_z[OUTPUT_LIMIT] = z_max * k["vel_overhead"]
 
         s, c = self._sin_cos(state.attitude.yaw)
         sp_pos = setpoint.position
@@ -127,40 +127,34 @@ class PositionController:
         vsx, vsy, vsz = sp_vel.x, sp_vel.y, sp_vel.z
         mode = setpoint.mode
         if mode[0] == MODE_ABS:
-            self.pid_x.desired = setp_body_x
-            vsx = pid_update(self.pid_x, state_body_x)
+            vsx = pid_update(self.pid_x, setp_body_x, state_body_x, False, True)
         elif not setpoint.velocity_body:
             vsx = (sp_vel.x * c) + (sp_vel.y * s)
         if mode[1] == MODE_ABS:
-            self.pid_y.desired = setp_body_y
-            vsy = pid_update(self.pid_y, state_body_y)
+            vsy = pid_update(self.pid_y, setp_body_y, state_body_y, False, True)
         elif not setpoint.velocity_body:
             vsy = (sp_vel.y * c) - (sp_vel.x * s)
         if mode[2] == MODE_ABS:
-            self.pid_z.desired = sp_pos.z
-            vsz = pid_update(self.pid_z, pos.z)
+            vsz = pid_update(self.pid_z, sp_pos.z, pos.z, False, True)
         return self.velocity_controller(attitude, vsx, vsy, vsz, state)
 
     def velocity_controller(self, attitude, vsx, vsy, vsz, state):
         k = self.k
-        self.pid_vx.output_limit = self.p_limit * k["rp_overhead"]
-        self.pid_vy.output_limit = self.r_limit * k["rp_overhead"]
-        self.pid_vz.output_limit = k["lim_vz"]
+        self.pid_vx[OUTPUT_LIMIT] = self.p_limit * k["rp_overhead"]
+        self.pid_vy[OUTPUT_LIMIT] = self.r_limit * k["rp_overhead"]
+        self.pid_vz[OUTPUT_LIMIT] = k["lim_vz"]
 
         s, c = self._sin_cos(state.attitude.yaw)
         vel = state.velocity
         state_body_vx = (vel.x * c) + (vel.y * s)
         state_body_vy = (vel.y * c) - (vel.x * s)
 
-        self.pid_vx.desired = vsx
-        attitude.pitch = -pid_update(self.pid_vx, state_body_vx)
-        self.pid_vy.desired = vsy
-        attitude.roll = -pid_update(self.pid_vy, state_body_vy)
+        attitude.pitch = -pid_update(self.pid_vx, vsx, state_body_vx, False, True)
+        attitude.roll = -pid_update(self.pid_vy, vsy, state_body_vy, False, True)
         attitude.roll = constrain(attitude.roll, -self.r_limit, self.r_limit)
         attitude.pitch = constrain(attitude.pitch, -self.p_limit, self.p_limit)
 
-        self.pid_vz.desired = vsz
-        thrust_raw = pid_update(self.pid_vz, vel.z)
+        thrust_raw = pid_update(self.pid_vz, vsz, vel.z, False, True)
         thrust = (thrust_raw * k["thrust_scale"]) + self.thrust_base
         if thrust < self.thrust_min:
             thrust = self.thrust_min
@@ -178,6 +172,5 @@ class PositionController:
 
     def position_controller_reset_all_filters(self) -> None:
         if self.k["filters"]:
-            num = type(self.k["zero"])
             for pid in (self.pid_x, self.pid_y, self.pid_z, self.pid_vx, self.pid_vy, self.pid_vz):
-                lpf2p_init(pid.d_filter, float(POSITION_RATE), PID_FILT_CUTOFF, num)
+                lpf2p_clear(pid, PID_LPF)

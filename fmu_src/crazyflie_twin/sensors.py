@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import math
 
-from .filter import Lpf2pData, lpf2p_apply, lpf2p_init
+import numpy as np
+
+from .filter import LPF_FIELDS, lpf2p_apply, lpf2p_init
 
 GYRO_LPF_SAMPLE_FREQ = 1000.0
 GYRO_LPF_CUTOFF_FREQ = 80.0
@@ -24,26 +26,25 @@ SEED_GYRO_A = math.exp(-2.0 * math.pi * SEED_GYRO_BANDWIDTH / GYRO_LPF_SAMPLE_FR
 class GyroFilter:
     """The three per-axis filters; `apply` takes the raw deg/s values and writes the filtered ones."""
 
-    __slots__ = ("kind", "lpf_x", "lpf_y", "lpf_z", "seed_x", "seed_y", "seed_z")
+    __slots__ = ("kind", "lpf", "seed_x", "seed_y", "seed_z")
 
     def __init__(self, kind: str, num: type) -> None:
         self.kind = kind
-        zero = num(0.0)
-        self.lpf_x = Lpf2pData(zero)
-        self.lpf_y = Lpf2pData(zero)
-        self.lpf_z = Lpf2pData(zero)
+        # the three axes' filters, one after the other in one array (filter.py's kernel form)
+        self.lpf = np.zeros(3 * LPF_FIELDS, dtype=np.float32 if num is np.float32 else np.float64)
         self.seed_x = self.seed_y = self.seed_z = 0.0
         if kind == "lpf2p":
-            for lpf in (self.lpf_x, self.lpf_y, self.lpf_z):
-                lpf2p_init(lpf, GYRO_LPF_SAMPLE_FREQ, GYRO_LPF_CUTOFF_FREQ, num)
+            for axis in range(3):
+                lpf2p_init(self.lpf, axis * LPF_FIELDS, GYRO_LPF_SAMPLE_FREQ, GYRO_LPF_CUTOFF_FREQ)
         elif kind != "seed116":
             raise ValueError(f"unknown gyro filter kind {kind!r}")
 
     def apply(self, gyro, gx, gy, gz) -> None:
         if self.kind == "lpf2p":
-            gyro.x = lpf2p_apply(self.lpf_x, gx)
-            gyro.y = lpf2p_apply(self.lpf_y, gy)
-            gyro.z = lpf2p_apply(self.lpf_z, gz)
+            lpf = self.lpf
+            gyro.x = lpf2p_apply(lpf, 0, gx)
+            gyro.y = lpf2p_apply(lpf, LPF_FIELDS, gy)
+            gyro.z = lpf2p_apply(lpf, 2 * LPF_FIELDS, gz)
         else:
             a = SEED_GYRO_A
             b = 1.0 - a

@@ -22,6 +22,7 @@ from .commander_types import FullSetpoint
 from .controller_pid import ATTITUDE_RATE, ControllerPid, rate_do_execute
 from .motors import make_compensation
 from .params import PARAMETERS, check_parameters, parameter_defaults
+from .pid import GAINS
 from .power_distribution_quadrotor import (
     LegacyMixer,
     power_distribution_cap,
@@ -88,19 +89,18 @@ class Stabilizer:
         """Change one firmware parameter at run time, as the Crazyflie client would."""
         check_parameters({name: value})
         self._params[name] = float(value)
-        num = self.profile.num
         group, field = name.split(".")
         ctl = self._controller
         if group in ("pid_attitude", "pid_rate"):
             axis, gain = field.split("_")
             pid = getattr(ctl.attitude, f"pid_{axis}" + ("_rate" if group == "pid_rate" else ""))
-            setattr(pid, gain, num(value))
+            pid[GAINS[gain]] = value
         elif group in ("posCtlPid", "velCtlPid") and field[-2:] in ("Kp", "Ki", "Kd", "ff", "FF"):
             axis, gain = (
                 (field[:-3], field[-3:]) if field.endswith(("Kff", "KFF")) else (field[:-2], field[-2:])
             )
             pid = getattr(ctl.position, f"pid_{axis}")
-            setattr(pid, {"Kp": "kp", "Ki": "ki", "Kd": "kd", "Kff": "kff", "KFF": "kff"}[gain], num(value))
+            pid[GAINS[{"Kp": "kp", "Ki": "ki", "Kd": "kd", "Kff": "kff", "KFF": "kff"}[gain]]] = value
         else:
             ctl.position.set_limits(self._params)
 

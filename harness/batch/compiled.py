@@ -1,11 +1,12 @@
 """The models' scalar kernels compiled with numba, and the loops that run them over the lanes.
 
-The kernels are the scalar models' own functions (crazyflie_plant.kernels): plain Python over floats, which
-the FMUs run as they are. Here each one is compiled in nopython mode with the other kernels it calls bound
-to their compiled versions under the same global names, so a lane runs the scalar model's arithmetic,
-operation for operation. No fastmath: numba then emits IEEE operations in source order and LLVM contracts
-no multiply-add into an FMA (tests/batch/test_batch_compiled.py checks the machine code), and math.sqrt,
-sin, cos and atan2 are the C library's, as Python's math module calls them.
+The kernels are the scalar models' own functions (crazyflie_plant.kernels; the twin's pid.py and filter.py):
+plain Python over floats and the twin's state arrays, which the FMUs run as they are. Here each one is
+compiled in nopython mode with the other kernels it calls bound to their compiled versions under the same
+global names, so a lane runs the scalar model's arithmetic, operation for operation. No fastmath: numba then
+emits IEEE operations in source order and LLVM contracts no multiply-add into an FMA
+(tests/batch/test_batch_compiled.py checks the machine code), and math.sqrt, sin, cos and atan2 are the C
+library's, as Python's math module calls them.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from collections.abc import Callable
 import numba
 import numpy as np
 from crazyflie_plant import ground, kernels, rigid_body, rotors
+from crazyflie_twin import filter as twin_filter
+from crazyflie_twin import pid as twin_pid
 
 _OPTIONS = {"nogil": True, "cache": False, "fastmath": False, "error_model": "numpy"}
 
@@ -51,7 +54,23 @@ def _plant_kernels() -> dict[str, Callable]:
     }
 
 
+def _twin_kernels() -> dict[str, Callable]:
+    leaves = {
+        "lpf2p_apply": compile_kernel(twin_filter.lpf2p_apply, {}),
+        "lpf2p_clear": compile_kernel(twin_filter.lpf2p_clear, {}),
+        "constrain": compile_kernel(twin_pid.constrain, {}),
+        "wrap180": compile_kernel(twin_pid.wrap180, {}),
+        "pid_reset": compile_kernel(twin_pid.pid_reset, {}),
+    }
+    return {**leaves, "pid_update": compile_kernel(twin_pid.pid_update, leaves)}
+
+
 PLANT = _plant_kernels()
+TWIN = _twin_kernels()
+_pid_update = TWIN["pid_update"]
+_pid_reset = TWIN["pid_reset"]
+_lpf2p_apply = TWIN["lpf2p_apply"]
+_lpf2p_clear = TWIN["lpf2p_clear"]
 _rk4_substep = PLANT["rk4_substep"]
 _effects_substep = PLANT["effects_substep"]
 _quat_to_euler = PLANT["quat_to_euler"]
@@ -117,6 +136,38 @@ def effects_lanes(effects, body, structure, y, on_ground, speeds, dt, weight, ha
         euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
 
 
+@numba.njit(**_OPTIONS)
+def pid_lanes(pids, desired, measured, is_yaw_angle, update_error, mask, out):  # noqa: ANN001, ANN201
+    """pid.pid_update on the lanes of mask (the others keep their state and get no output).
+
+    pids (N, pid.PID_FIELDS): one PidObject per lane; desired, measured, out (N,) in the pids' type."""
+    for i in range(pids.shape[0]):
+        if mask[i]:
+            out[i] = _pid_update(pids[i], desired[i], measured[i], is_yaw_angle, update_error)
+
+
+@numba.njit(**_OPTIONS)
+def pid_reset_lanes(pids, actual, mask):  # noqa: ANN001, ANN201 - compiled
+    """pid.pid_reset on the lanes of mask; actual (N,)."""
+    for i in range(pids.shape[0]):
+        if mask[i]:
+            _pid_reset(pids[i], actual[i])
+
+
+@numba.njit(**_OPTIONS)
+def lpf2p_lanes(filters, offset, samples, out):  # noqa: ANN001, ANN201 - compiled
+    """filter.lpf2p_apply on every lane; filters (N, K) holding the filter at offset, samples, out (N,)."""
+    for i in range(filters.shape[0]):
+        out[i] = _lpf2p_apply(filters[i], offset, samples[i])
+
+
+@numba.njit(**_OPTIONS)
+def lpf2p_clear_lanes(filters, offset, mask):  # noqa: ANN001, ANN201 - compiled
+    for i in range(filters.shape[0]):
+        if mask[i]:
+            _lpf2p_clear(filters[i], offset)
+
+
 def warm_up() -> None:
     """Compile the lane loops now (a few seconds, once per process) rather than inside the first tick."""
     n = 1
@@ -124,6 +175,15 @@ def warm_up() -> None:
         np.ones((n, 14)), np.zeros((n, 14)), np.zeros((17, n)), np.zeros(n, dtype=bool),
         np.ones((1, 3, n)), 0.001, False, True, np.zeros((3, n)),
     )  # fmt: skip
+    for dtype in (np.float32, np.float64):
+        pids = np.zeros((n, twin_pid.PID_FIELDS), dtype=dtype)
+        v = np.zeros(n, dtype=dtype)
+        yes = np.ones(n, dtype=bool)
+        for flags in ((False, True), (True, True), (False, False)):
+            pid_lanes(pids, v, v, flags[0], flags[1], yes, v)
+        pid_reset_lanes(pids, v, yes)
+        lpf2p_lanes(pids, twin_pid.PID_LPF, v, v)
+        lpf2p_clear_lanes(pids, twin_pid.PID_LPF, yes)
     for structure in ((False, False, False), (True, True, True)):
         effects_lanes(
             np.zeros((n, 17)), np.ones((n, 14)), structure, np.zeros((17, n)), np.zeros(n, dtype=bool),

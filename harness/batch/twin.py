@@ -8,8 +8,10 @@ reinitialisation, the zero-thrust resets, saturations, integrator clamps, the in
 thrust cap and the battery compensation's branches. The 500/100 Hz gates depend on the tick counter only, and
 all lanes tick together, so they are plain `if`s. glibc's sinf/cosf/cbrtf come from harness.batch.vlibm.
 
-Only the data of the twin is imported (profiles, parameter defaults, propeller coefficients, constants), so
-the math here is a second implementation; tests/batch/test_batch_bit_identity.py locks it to the scalar twin.
+The PIDs and the low-pass filters are the scalar twin's own kernels (pid.py, filter.py), one array row per
+lane, run by harness.batch.compiled's lane loops. The rest (the gates, modes and resets of controller_pid,
+the body-frame rotation, the casts, the mixer and the battery laws) is still a second implementation over
+arrays; tests/batch/test_batch_bit_identity.py locks it to the scalar twin.
 """
 
 from __future__ import annotations
@@ -17,11 +19,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from crazyflie_twin import pid as P
+from crazyflie_twin.filter import new_lpf2p
+from crazyflie_twin.libm import from_bits
 from crazyflie_twin.params import check_parameters, parameter_defaults
+from crazyflie_twin.pid import new_pid, pid_init
 from crazyflie_twin.profiles import DEFAULT_PROPELLERS, PROPELLERS, get_profile
 
+from harness.batch.compiled import lpf2p_clear_lanes, lpf2p_lanes, pid_lanes, pid_reset_lanes
 from harness.batch.lanes import Lanes, column
-from harness.batch.pid import BatchPid, Lpf2p, constrain, lpf2p_coefficients
 from harness.batch.vlibm import vlibm
 
 RAD2DEG = 180.0 / math.pi
@@ -40,6 +46,25 @@ POSITION_LPF = (100.0, 20.0)
 SEED_GYRO_A = math.exp(-2.0 * math.pi * 116.0 / 1000.0)
 VBAT_LPF_START = 4.2
 VBAT_LPF_GAIN = 0.01
+
+
+def constrain(value, low, high):  # noqa: ANN001, ANN201 - arrays or scalars
+    """fminf(high, fmaxf(low, value)) on arrays, as pid.constrain: a NaN value gives low."""
+    value = np.where(value > low, value, low)
+    return np.where(value < high, value, high)
+
+
+def new_pids(n: int, prof, dt, i_limit, gains: dict[str, np.ndarray], filt: tuple | None) -> np.ndarray:  # noqa: ANN001
+    """(n, PID_FIELDS): one pid.PidObject per lane as pid_init leaves it, with per-lane gains; filt is
+    (sampling rate, cutoff) of the D-filter, or None."""
+    template = new_pid(prof.num, prof.d_on_measurement, prof.integral_limit_on_state)
+    rate, cutoff = filt if filt is not None else (0.0, 0.0)
+    pid_init(template, 0.0, 0.0, 0.0, 0.0, 0.0, dt, rate, cutoff, filt is not None)
+    template[P.I_LIMIT] = i_limit
+    pids = np.tile(template, (n, 1))
+    for gain, values in gains.items():
+        pids[:, P.GAINS[gain]] = values
+    return pids
 
 
 def trunc_int32(x: np.ndarray) -> np.ndarray:
@@ -122,11 +147,6 @@ class BatchStabilizer(Lanes):
         self.k180, self.k360 = num(180.0), num(360.0)
         self.dt_att = num(1.0) / num(500.0)
         dt_pos = num(1.0) / num(100.0)
-        pid_kw = {
-            "num": num,
-            "d_on_measurement": prof.d_on_measurement,
-            "integral_limit_on_state": prof.integral_limit_on_state,
-        }
 
         def gains(group: str, axis: str, snake: bool) -> dict[str, np.ndarray]:
             if snake:
@@ -137,21 +157,22 @@ class BatchStabilizer(Lanes):
                 names["kff"] = f"{group}.{axis}{ff}"
             return {g: par(name) for g, name in names.items()}
 
+        self.all_lanes = np.ones(n, dtype=bool)
         self.att = {
-            a: BatchPid(gains("pid_attitude", a, True), self.dt_att, num(ATTITUDE_I_LIMITS[a]), **pid_kw)
+            a: new_pids(n, prof, self.dt_att, ATTITUDE_I_LIMITS[a], gains("pid_attitude", a, True), None)
             for a in ("roll", "pitch", "yaw")
         }
         self.rate = {
-            a: BatchPid(gains("pid_rate", a, True), self.dt_att, num(RATE_I_LIMITS[a]), **pid_kw)
+            a: new_pids(n, prof, self.dt_att, RATE_I_LIMITS[a], gains("pid_rate", a, True), None)
             for a in ("roll", "pitch", "yaw")
         }
-        self._pos_lpf = lpf2p_coefficients(*POSITION_LPF, num) if prof.position_d_filters else None
+        self._pos_filters = prof.position_d_filters
+        filt = POSITION_LPF if prof.position_d_filters else None
         self.pos = {}
         for group, axes in (("posCtlPid", ("x", "y", "z")), ("velCtlPid", ("vx", "vy", "vz"))):
             for a in axes:
-                filt = Lpf2p(n, self._pos_lpf, dt) if self._pos_lpf is not None else None
-                limit = num(DEFAULT_PID_INTEGRATION_LIMIT)
-                self.pos[a] = BatchPid(gains(group, a, False), dt_pos, limit, d_filter=filt, **pid_kw)
+                limit = DEFAULT_PID_INTEGRATION_LIMIT
+                self.pos[a] = new_pids(n, prof, dt_pos, limit, gains(group, a, False), filt)
         self.thrust_base = column([num(int(v["posCtlPid.thrustBase"])) for v in lanes], dt)
         self.thrust_min = column([num(int(v["posCtlPid.thrustMin"])) for v in lanes], dt)
         self.r_limit, self.p_limit = par("posCtlPid.rLimit"), par("posCtlPid.pLimit")
@@ -160,8 +181,7 @@ class BatchStabilizer(Lanes):
         self._k_pos(prof)
         # sensors
         if prof.gyro_filter == "lpf2p":
-            co = lpf2p_coefficients(*GYRO_LPF, num)
-            self.gyro_lpf = [Lpf2p(n, co, dt) for _ in range(3)]
+            self.gyro_lpf = [np.tile(new_lpf2p(num, *GYRO_LPF), (n, 1)) for _ in range(3)]
         else:
             self.seed_gyro = [np.zeros(n) for _ in range(3)]
         self._compensation_constants(propellers)
@@ -185,9 +205,7 @@ class BatchStabilizer(Lanes):
     def _k_pos(self, prof) -> None:
         num = self.num
         if num is np.float32:
-            from harness.batch.pid import PI_F32_BITS, f32_from_bits
-
-            self.k_pi = f32_from_bits(PI_F32_BITS)
+            self.k_pi = from_bits(0x40490FDB)
             self.k_lim_vz = num(UINT16_MAX // 2) / num(1000.0)
         else:
             self.k_pi = math.pi
@@ -231,8 +249,7 @@ class BatchStabilizer(Lanes):
         yaws = (inputs["yaw_sp"] * RAD2DEG).astype(dt)
 
         if prof.gyro_filter == "lpf2p":
-            fx, fy, fz = self.gyro_lpf
-            self.gyro = (fx.apply(gx), fy.apply(gy), fz.apply(gz))
+            self.gyro = tuple(self._lpf(f, g) for f, g in zip(self.gyro_lpf, (gx, gy, gz), strict=True))
         else:
             a = SEED_GYRO_A
             b = 1.0 - a
@@ -259,22 +276,42 @@ class BatchStabilizer(Lanes):
         pos = self.pos
         zero = self.zero
         for a in ("x", "y", "z"):
-            pos[a].reset(state[a], mask)
+            self._reset(pos[a], state[a], mask)
         for a in ("vx", "vy", "vz"):
-            pos[a].reset(zero, mask)
-        if self._pos_lpf is not None:
-            for pid in pos.values():
-                pid.d_filter.clear(mask)
+            self._reset(pos[a], zero, mask)
+        if self._pos_filters:
+            for pids in pos.values():
+                lpf2p_clear_lanes(pids, P.PID_LPF, mask)
         for a in ("roll", "pitch", "yaw"):
-            self.att[a].reset(state[a], mask)
-            self.rate[a].reset(zero, mask)
+            self._reset(self.att[a], state[a], mask)
+            self._reset(self.rate[a], zero, mask)
         self.ad_roll = np.where(mask, state["roll"], self.ad_roll)
         self.ad_pitch = np.where(mask, state["pitch"], self.ad_pitch)
 
     def _reset_2023(self, mask: np.ndarray) -> None:
         zero = self.zero
-        for pid in (*self.att.values(), *self.rate.values(), *self.pos.values()):
-            pid.reset(zero, mask)
+        for pids in (*self.att.values(), *self.rate.values(), *self.pos.values()):
+            self._reset(pids, zero, mask)
+
+    def _lanes(self, value) -> np.ndarray:  # noqa: ANN001 - an array or a scalar of the number type
+        return np.ascontiguousarray(
+            np.broadcast_to(np.asarray(value, dtype=self.dtype), self.all_lanes.shape)
+        )
+
+    def _reset(self, pids: np.ndarray, actual, mask: np.ndarray) -> None:  # noqa: ANN001
+        pid_reset_lanes(pids, self._lanes(actual), mask)
+
+    def _update(self, pids: np.ndarray, desired, measured, is_yaw: bool, update_error: bool, mask=None):  # noqa: ANN001, ANN202
+        """pid_update on the lanes of mask (all when None); is_yaw and update_error as pid.pid_update."""
+        out = np.zeros(pids.shape[0], dtype=self.dtype)
+        lanes = self.all_lanes if mask is None else mask
+        pid_lanes(pids, self._lanes(desired), self._lanes(measured), is_yaw, update_error, lanes, out)
+        return out
+
+    def _lpf(self, filters: np.ndarray, samples: np.ndarray) -> np.ndarray:
+        out = np.empty(filters.shape[0], dtype=self.dtype)
+        lpf2p_lanes(filters, 0, self._lanes(samples), out)
+        return out
 
     def _cap_angle(self, angle: np.ndarray) -> np.ndarray:
         bad = (angle > CAP_ANGLE_RANGE) | (angle < -CAP_ANGLE_RANGE)
@@ -336,11 +373,11 @@ class BatchStabilizer(Lanes):
     def _position(self, active, all_active, sp_x, sp_y, sp_z, state, vx, vy, vz):
         """positionController + velocityController; writes ad_roll/ad_pitch, returns the thrust."""
         pos = self.pos
-        ue = not self.profile.d_on_measurement
-        pos["x"].output_limit = self.x_vel_max * self.k_vel_overhead
-        pos["y"].output_limit = self.y_vel_max * self.k_vel_overhead
+        limit = P.OUTPUT_LIMIT
+        pos["x"][:, limit] = self.x_vel_max * self.k_vel_overhead
+        pos["y"][:, limit] = self.y_vel_max * self.k_vel_overhead
         z_max = np.where(self.z_vel_max > self.k_half, self.z_vel_max, self.k_half)
-        pos["z"].output_limit = z_max * self.k_vel_overhead
+        pos["z"][:, limit] = z_max * self.k_vel_overhead
         s, c = self._sin_cos(state["yaw"])
         x, y = state["x"], state["y"]
         setp_body_x = (sp_x * c) + (sp_y * s)
@@ -348,50 +385,50 @@ class BatchStabilizer(Lanes):
         state_body_x = (x * c) + (y * s)
         state_body_y = (y * c) - (x * s)
         mask = None if all_active else active
-        vsx = pos["x"].update(setp_body_x, state_body_x, ue, mask)
-        vsy = pos["y"].update(setp_body_y, state_body_y, ue, mask)
-        vsz = pos["z"].update(sp_z, state["z"], ue, mask)
+        vsx = self._update(pos["x"], setp_body_x, state_body_x, False, True, mask)
+        vsy = self._update(pos["y"], setp_body_y, state_body_y, False, True, mask)
+        vsz = self._update(pos["z"], sp_z, state["z"], False, True, mask)
         if not all_active:
             # modes off: the (zero) velocity setpoint, rotated into the body frame as the firmware does
             zero = self.zero
             vsx = np.where(active, vsx, (zero * c) + (zero * s))
             vsy = np.where(active, vsy, (zero * c) - (zero * s))
             vsz = np.where(active, vsz, zero)
-        pos["vx"].output_limit = self.p_limit * self.k_rp_overhead
-        pos["vy"].output_limit = self.r_limit * self.k_rp_overhead
-        pos["vz"].output_limit = self.k_lim_vz
+        pos["vx"][:, limit] = self.p_limit * self.k_rp_overhead
+        pos["vy"][:, limit] = self.r_limit * self.k_rp_overhead
+        pos["vz"][:, limit] = self.k_lim_vz
         state_body_vx = (vx * c) + (vy * s)
         state_body_vy = (vy * c) - (vx * s)
-        pitch = -pos["vx"].update(vsx, state_body_vx, ue)
-        roll = -pos["vy"].update(vsy, state_body_vy, ue)
+        pitch = -self._update(pos["vx"], vsx, state_body_vx, False, True)
+        roll = -self._update(pos["vy"], vsy, state_body_vy, False, True)
         self.ad_roll = constrain(roll, -self.r_limit, self.r_limit)
         self.ad_pitch = constrain(pitch, -self.p_limit, self.p_limit)
-        thrust_raw = pos["vz"].update(vsz, vz, ue)
+        thrust_raw = self._update(pos["vz"], vsz, vz, False, True)
         thrust = (thrust_raw * self.k_thrust_scale) + self.thrust_base
         thrust = np.where(thrust < self.thrust_min, self.thrust_min, thrust)
         return constrain(thrust, self.zero, self.k_uint16_max)
 
     def _attitude(self, state) -> None:
         att = self.att
-        d_meas = self.profile.d_on_measurement
-        self.rd_roll = att["roll"].update(self.ad_roll, state["roll"], not d_meas)
-        self.rd_pitch = att["pitch"].update(self.ad_pitch, state["pitch"], not d_meas)
-        if d_meas:
-            self.rd_yaw = att["yaw"].update(self.ad_yaw, state["yaw"], True)
+        self.rd_roll = self._update(att["roll"], self.ad_roll, state["roll"], False, True)
+        self.rd_pitch = self._update(att["pitch"], self.ad_pitch, state["pitch"], False, True)
+        if self.profile.d_on_measurement:
+            self.rd_yaw = self._update(att["yaw"], self.ad_yaw, state["yaw"], True, True)
         else:
             # 2023.11: the wrapped error is set from outside (pidSetError); desired stays 0
-            pid = att["yaw"]
+            pids = att["yaw"]
             e = self.ad_yaw - state["yaw"]
-            pid.error = np.where(e > self.k180, e - self.k360, np.where(e < -self.k180, e + self.k360, e))
-            self.rd_yaw = pid.update(self.zero, state["yaw"], False)
+            pids[:, P.ERROR] = np.where(
+                e > self.k180, e - self.k360, np.where(e < -self.k180, e + self.k360, e)
+            )
+            self.rd_yaw = self._update(pids, pids[:, P.DESIRED], state["yaw"], False, False)
 
     def _rates_out(self):
         rate = self.rate
-        ue = not self.profile.d_on_measurement
         gyro_x, gyro_y, gyro_z = self.gyro
-        r = rate["roll"].update(self.rd_roll, gyro_x, ue)
-        p = rate["pitch"].update(self.rd_pitch, -gyro_y, ue)
-        y = rate["yaw"].update(self.rd_yaw, gyro_z, ue)
+        r = self._update(rate["roll"], self.rd_roll, gyro_x, False, True)
+        p = self._update(rate["pitch"], self.rd_pitch, -gyro_y, False, True)
+        y = self._update(rate["yaw"], self.rd_yaw, gyro_z, False, True)
         if self.profile.cast_floor:
             return saturate_int16_floor(r), saturate_int16_floor(p), -saturate_int16_floor(-y)
         return saturate_int16(r), saturate_int16(p), saturate_int16(y)

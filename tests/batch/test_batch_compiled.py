@@ -26,6 +26,14 @@ def test_no_fma_in_the_compiled_plant() -> None:
     assert not any(counts.values()), counts
 
 
+def test_no_fma_in_the_compiled_twin() -> None:
+    compiled.warm_up()
+    loops = ("pid_lanes", "pid_reset_lanes", "lpf2p_lanes", "lpf2p_clear_lanes")
+    counts = {name: _fma_count(getattr(compiled, name)) for name in loops}
+    counts.update({name: _fma_count(f) for name, f in compiled.TWIN.items()})
+    assert not any(counts.values()), counts
+
+
 def test_the_lanes_run_the_scalar_models_own_code() -> None:
     # written once: each compiled kernel is the model package's function object's code, not a copy
     from crazyflie_plant import ground, kernels, rigid_body, rotors
@@ -38,6 +46,16 @@ def test_the_lanes_run_the_scalar_models_own_code() -> None:
     }  # fmt: skip
     for name, func in sources.items():
         assert compiled.PLANT[name].py_func.__code__ is func.__code__, name
+    from crazyflie_twin import filter as twin_filter
+    from crazyflie_twin import pid as twin_pid
+
+    twin = {
+        "pid_update": twin_pid.pid_update, "pid_reset": twin_pid.pid_reset, "constrain": twin_pid.constrain,
+        "wrap180": twin_pid.wrap180, "lpf2p_apply": twin_filter.lpf2p_apply,
+        "lpf2p_clear": twin_filter.lpf2p_clear,
+    }  # fmt: skip
+    for name, func in twin.items():
+        assert compiled.TWIN[name].py_func.__code__ is func.__code__, name
 
 
 def test_the_detector_sees_a_contracted_multiply_add() -> None:

@@ -47,9 +47,23 @@ def test_round_trip_keeps_every_bit_and_type():
     assert back[3] == (True, None, "s", 7)
 
 
+def test_float_arrays_round_trip_bit_for_bit_and_bad_ones_are_refused():
+    nan32 = np.array([0x7FC0_1234], dtype=np.uint32).view(np.float32)[0]
+    a32 = np.array([0.1, -0.0, 1e-45, np.inf, nan32], dtype=np.float32)
+    a64 = np.array([0.1, -0.0, 5e-324, -np.inf], dtype=np.float64)
+    back = fmi_glue.decode_state(fmi_glue.encode_state({"a": a32, "b": a64}, "X"), "X", {})
+    assert back["a"].dtype == np.float32 and back["a"].tobytes() == a32.tobytes()
+    assert back["b"].dtype == np.float64 and back["b"].tobytes() == a64.tobytes()
+    back["a"][0] = 1.0  # restored arrays are the model's working state: writable
+    for bad in ({"a32": [2**32]}, {"a32": ["x"]}, {"a64": [1.5]}):
+        blob = json.dumps({"format": _TAG, "fmu": "X", "version": 2, "state": bad}).encode()
+        with pytest.raises(ValueError, match="array in the state"):
+            fmi_glue.decode_state(blob, "X", {})
+
+
 def test_blob_carries_a_format_tag_and_version():
     document = json.loads(fmi_glue.encode_state({"a": 1.5}, "CrazyfliePlant"))
-    assert document["format"] == "crazyflie-fmi-twin state" and document["version"] == 1
+    assert document["format"] == "crazyflie-fmi-twin state" and document["version"] == 2
     assert document["fmu"] == "CrazyfliePlant"
 
 
@@ -59,7 +73,7 @@ _TAG = "crazyflie-fmi-twin state"
 @pytest.mark.parametrize(
     ("fields", "message"),
     [
-        ({"version": 2}, "version 2 unknown"),
+        ({"version": 1}, "version 1 unknown"),
         ({"fmu": "Y"}, "of FMU 'Y'"),
         ({"format": "other"}, "not a crazyflie-fmi-twin state"),
         ({"state": {"o": "os:system", "a": {}}}, "not one of this FMU's model classes"),
@@ -67,7 +81,7 @@ _TAG = "crazyflie-fmi-twin state"
     ],
 )
 def test_foreign_documents_are_refused_with_the_reason(fields, message):
-    document = {"format": _TAG, "fmu": "X", "version": 1, "state": None} | fields
+    document = {"format": _TAG, "fmu": "X", "version": 2, "state": None} | fields
     with pytest.raises(ValueError, match=message):
         fmi_glue.decode_state(json.dumps(document).encode(), "X", {})
 

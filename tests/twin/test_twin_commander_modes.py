@@ -16,6 +16,7 @@ import pytest
 from crazyflie_twin import Stabilizer
 from crazyflie_twin import crtp_commander_generic as generic
 from crazyflie_twin.commander import PRIORITY_CRTP
+from crazyflie_twin.pid import INTEG
 
 RELEASES = ("2023.11", "2026.08")
 DT = 0.01  # position loop
@@ -225,10 +226,10 @@ def test_rpyt_alt_hold_resets_the_position_pids_once(release: str) -> None:
     _send(stab, generic.velocity_world(0.0, 0.0, 0.3, 0.0))  # wind the vz integrator up first
     for _ in range(50):
         stab.tick()
-    assert stab._controller.position.pid_vz.integ != 0
+    assert stab._controller.position.pid_vz[INTEG] != 0
     cmd.rpyt_decoder.alt_hold = True
     _send(stab, cmd.rpyt(0.0, 0.0, 0.0, 32767 + 3277))
     _run_to_position_tick(stab)
     vz = (32767 + 3277 - 32767) / 32767
-    assert stab._controller.position.pid_vz.integ == pytest.approx(vz * DT, rel=1e-5)
+    assert stab._controller.position.pid_vz[INTEG] == pytest.approx(vz * DT, rel=1e-5)
     assert not cmd.rpyt_decoder.position_reset_requested

@@ -12,11 +12,12 @@ import numpy as np
 import pytest
 import twin_vectors  # noqa: F401  (puts fmu_src on the path for a plain checkout)
 from crazyflie_twin import libm
+from crazyflie_twin import pid as P
 from crazyflie_twin.attitude_pid_controller import saturate_signed_int16
 from crazyflie_twin.controller_pid import cap_angle
-from crazyflie_twin.filter import Lpf2pData, lpf2p_apply, lpf2p_init
+from crazyflie_twin.filter import LPF_A1, LPF_A2, LPF_B0, LPF_B1, LPF_B2, lpf2p_apply, lpf2p_init, new_lpf2p
 from crazyflie_twin.motors import CubicCompensation, QuadraticCompensation
-from crazyflie_twin.pid import PidObject, pid_init, pid_update
+from crazyflie_twin.pid import new_pid, pid_init, pid_update
 from crazyflie_twin.power_distribution_quadrotor import LegacyMixer, power_distribution_cap
 from crazyflie_twin.stabilizer_types import Control
 
@@ -24,8 +25,8 @@ F = np.float32
 bits = libm.bits
 
 
-def make_pid(kp, ki, kd, kff, dt, d_on_measurement=True, limit_on_state=True) -> PidObject:
-    pid = PidObject(F, d_on_measurement, limit_on_state)
+def make_pid(kp, ki, kd, kff, dt, d_on_measurement=True, limit_on_state=True) -> np.ndarray:
+    pid = new_pid(F, d_on_measurement, limit_on_state)
     pid_init(pid, 0.0, kp, ki, kd, kff, F(dt), 500.0, 30.0, False)
     return pid
 
@@ -37,29 +38,25 @@ def test_libm_is_the_glibc_the_vectors_were_made_with() -> None:
 
 # ------------------------------------------------------------------ filter.c
 def test_gyro_lpf2p_coefficients_have_the_spec_bits() -> None:
-    lpf = Lpf2pData(F(0))
-    lpf2p_init(lpf, 1000.0, 80.0)
-    got = [bits(lpf.b0), bits(lpf.b1), bits(lpf.b2), bits(lpf.a1), bits(lpf.a2)]
+    lpf = new_lpf2p(F, 1000.0, 80.0)
+    got = [bits(lpf[LPF_B0]), bits(lpf[LPF_B1]), bits(lpf[LPF_B2]), bits(lpf[LPF_A1]), bits(lpf[LPF_A2])]
     assert got == [0x3D3CF4B4, 0x3DBCF4B4, 0x3D3CF4B4, 0xBFA7551D, 0x3EFBCECF]
 
 
 def test_position_d_filter_coefficients_have_the_spec_bits() -> None:
-    lpf = Lpf2pData(F(0))
-    lpf2p_init(lpf, 100.0, 20.0)
-    assert (bits(lpf.b0), bits(lpf.a1), bits(lpf.a2)) == (0x3E5387A4, 0xBEBD32AD, 0x3E4883EB)
+    lpf = new_lpf2p(F, 100.0, 20.0)
+    assert (bits(lpf[LPF_B0]), bits(lpf[LPF_A1]), bits(lpf[LPF_A2])) == (0x3E5387A4, 0xBEBD32AD, 0x3E4883EB)
 
 
 def test_lpf2p_init_ignores_a_non_positive_cutoff() -> None:
-    lpf = Lpf2pData(F(0))
-    lpf2p_init(lpf, 1000.0, 80.0)
-    before = (lpf.b0, lpf.a1, lpf.a2)
-    lpf2p_init(lpf, 1000.0, 0.0)
-    assert (lpf.b0, lpf.a1, lpf.a2) == before
+    lpf = new_lpf2p(F, 1000.0, 80.0)
+    before = (lpf[LPF_B0], lpf[LPF_A1], lpf[LPF_A2])
+    lpf2p_init(lpf, 0, 1000.0, 0.0)
+    assert (lpf[LPF_B0], lpf[LPF_A1], lpf[LPF_A2]) == before
 
 
 def test_lpf2p_first_samples_follow_direct_form_two_from_zero_state() -> None:
-    lpf = Lpf2pData(F(0))
-    lpf2p_init(lpf, 1000.0, 80.0)
+    lpf = new_lpf2p(F, 1000.0, 80.0)
     b0, b1, b2 = libm.from_bits(0x3D3CF4B4), libm.from_bits(0x3DBCF4B4), libm.from_bits(0x3D3CF4B4)
     a1, a2 = libm.from_bits(0xBFA7551D), libm.from_bits(0x3EFBCECF)
     d1 = d2 = F(0)
@@ -67,15 +64,14 @@ def test_lpf2p_first_samples_follow_direct_form_two_from_zero_state() -> None:
         w0 = (x - (d1 * a1)) - (d2 * a2)
         expected = ((w0 * b0) + (d1 * b1)) + (d2 * b2)
         d2, d1 = d1, w0
-        assert bits(lpf2p_apply(lpf, x)) == bits(expected)
+        assert bits(lpf2p_apply(lpf, 0, x)) == bits(expected)
 
 
 def test_lpf2p_dc_gain_is_one() -> None:
-    lpf = Lpf2pData(F(0))
-    lpf2p_init(lpf, 1000.0, 80.0)
+    lpf = new_lpf2p(F, 1000.0, 80.0)
     y = F(0)
     for _ in range(500):
-        y = lpf2p_apply(lpf, F(100.0))
+        y = lpf2p_apply(lpf, 0, F(100.0))
     assert abs(float(y) - 100.0) < 1e-3
 
 
@@ -90,9 +86,9 @@ def test_pid_adds_p_d_i_ff_in_that_order() -> None:
     )
     kp, ki, kd, kff, dt = F(250), F(500), F(2.5), F(0.5), F(0.002)
     pid = make_pid(250, 500, 2.5, 0.5, 0.002)
-    pid.i_limit = F(33.3)
-    pid.desired, pid.prev, pid.integ = d, prev, integ0
-    out = pid_update(pid, m)
+    pid[P.I_LIMIT] = F(33.3)
+    pid[P.PREV], pid[P.INTEG] = prev, integ0
+    out = pid_update(pid, d, m, False, True)
     e = d - m
     p_term, d_term = kp * e, kd * ((-(m - prev)) / dt)
     i_term, ff_term = ki * (integ0 + (e * dt)), kff * d
@@ -103,52 +99,41 @@ def test_pid_adds_p_d_i_ff_in_that_order() -> None:
 
 def test_pid_clamps_the_integral_state_not_the_term() -> None:
     pid = make_pid(0, 2, 0, 0, 0.01)
-    pid.i_limit = F(5.0)
-    pid.desired = F(100.0)
+    pid[P.I_LIMIT] = F(5.0)
     for _ in range(20):
-        out = pid_update(pid, F(0.0))  # e*dt = 1 per update: reaches the limit after 5
-    assert pid.integ == F(5.0) and out == F(10.0)
-    pid.desired = F(-100.0)
-    out = pid_update(pid, F(0.0))  # the clamped state unwinds at once: 5 - 1 = 4
-    assert pid.integ == F(4.0) and out == F(8.0)
+        out = pid_update(pid, F(100.0), F(0.0), False, True)  # e*dt = 1 per update: reaches the limit after 5
+    assert pid[P.INTEG] == F(5.0) and out == F(10.0)
+    out = pid_update(pid, F(-100.0), F(0.0), False, True)  # the clamped state unwinds at once: 5 - 1 = 4
+    assert pid[P.INTEG] == F(4.0) and out == F(8.0)
 
 
 def test_pid_output_limit_is_symmetric() -> None:
     pid = make_pid(10, 0, 0, 0, 0.01)
-    pid.output_limit = F(1.1)
-    pid.desired = F(1.0)
-    assert pid_update(pid, F(0.0)) == F(1.1)
-    pid.desired = F(-1.0)
-    assert pid_update(pid, F(0.0)) == -F(1.1)
+    pid[P.OUTPUT_LIMIT] = F(1.1)
+    assert pid_update(pid, F(1.0), F(0.0), False, True) == F(1.1)
+    assert pid_update(pid, F(-1.0), F(0.0), False, True) == -F(1.1)
 
 
 def test_yaw_error_wraps_once() -> None:
     pid = make_pid(1, 0, 0, 0, 0.002)
-    pid.desired = F(170.0)
-    assert pid_update(pid, F(-170.0), is_yaw_angle=True) == F(-20.0)  # 340 -> -20
-    pid.desired = F(-170.0)
-    assert pid_update(pid, F(170.0), is_yaw_angle=True) == F(20.0)
-    pid.desired = F(179.0)
-    assert pid_update(pid, F(-541.0), is_yaw_angle=True) == F(360.0)  # 720 - 360 once, not twice
+    assert pid_update(pid, F(170.0), F(-170.0), True, True) == F(-20.0)  # 340 -> -20
+    assert pid_update(pid, F(-170.0), F(170.0), True, True) == F(20.0)
+    assert pid_update(pid, F(179.0), F(-541.0), True, True) == F(360.0)  # 720 - 360 once, not twice
 
 
 def test_d_on_measurement_has_no_kick_on_a_setpoint_step_or_a_yaw_crossing() -> None:
     pid = make_pid(0, 0, 1, 0, 0.002)
-    pid.prev = F(179.0)
-    pid.desired = F(0.0)
-    pid_update(pid, F(179.0), is_yaw_angle=True)
-    pid.desired = F(90.0)  # setpoint step: no D
-    assert pid_update(pid, F(179.0), is_yaw_angle=True) == F(0.0)
+    pid[P.PREV] = F(179.0)
+    pid_update(pid, F(0.0), F(179.0), True, True)
+    assert pid_update(pid, F(90.0), F(179.0), True, True) == F(0.0)  # setpoint step: no D
     # measurement crosses +-180 by 2 deg: delta -(-179 - 179) = 358 wraps to -2, D = -2/0.002
-    assert pid_update(pid, F(-179.0), is_yaw_angle=True) == F(-2.0) / F(0.002)
+    assert pid_update(pid, F(90.0), F(-179.0), True, True) == F(-2.0) / F(0.002)
 
 
 def test_d_on_error_kicks_on_a_setpoint_step_in_2023_11() -> None:
     pid = make_pid(0, 0, 1, 0, 0.002, d_on_measurement=False)
-    pid.desired = F(0.0)
-    pid_update(pid, F(0.0))
-    pid.desired = F(1.0)
-    assert pid_update(pid, F(0.0)) == F(1.0) / F(0.002)
+    pid_update(pid, F(0.0), F(0.0), False, True)
+    assert pid_update(pid, F(1.0), F(0.0), False, True) == F(1.0) / F(0.002)
 
 
 # ------------------------------------------------------ attitude_pid_controller.c, controller_pid.c
@@ -302,6 +287,6 @@ def test_roll_and_pitch_in_rate_mode_reset_their_attitude_pid_only_in_2023_11(re
         ctl.controller_pid(control, setpoint, sensors, state, step)
     roll_pid, pitch_pid = ctl.attitude.pid_roll, ctl.attitude.pid_pitch
     if resets:
-        assert (roll_pid.integ, roll_pid.error, pitch_pid.integ, pitch_pid.error) == (zero,) * 4
+        assert (roll_pid[P.INTEG], roll_pid[P.ERROR], pitch_pid[P.INTEG], pitch_pid[P.ERROR]) == (zero,) * 4
     else:
-        assert roll_pid.integ != zero and pitch_pid.integ != zero
+        assert roll_pid[P.INTEG] != zero and pitch_pid[P.INTEG] != zero

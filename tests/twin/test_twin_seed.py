@@ -10,8 +10,9 @@ import math
 import pytest
 import twin_vectors  # noqa: F401  (puts fmu_src on the path for a plain checkout)
 from crazyflie_twin import Stabilizer
+from crazyflie_twin import pid as P
 from crazyflie_twin.attitude_pid_controller import saturate_int16_floor
-from crazyflie_twin.pid import PidObject, pid_init, pid_update
+from crazyflie_twin.pid import new_pid, pid_init, pid_update
 from crazyflie_twin.power_distribution_quadrotor import power_distribution_seed
 from crazyflie_twin.stabilizer_types import Control
 
@@ -81,17 +82,15 @@ def test_loops_run_at_zero_offset_phases() -> None:
 
 
 def test_integrator_limit_acts_after_the_integrator_and_the_state_winds_up() -> None:
-    pid = PidObject(float, True, False)
+    pid = new_pid(float, True, False)
     pid_init(pid, 0.0, 0.0, 2.0, 0.0, 0.0, 0.01, 100.0, 20.0, False)
-    pid.i_limit = 5.0
-    pid.desired = 100.0
+    pid[P.I_LIMIT] = 5.0
     for _ in range(20):
-        out = pid_update(pid, 0.0)
-    assert pid.integ == pytest.approx(20.0) and out == 10.0  # state 20, output uses sat(20) = 5
-    pid.desired = -100.0
+        out = pid_update(pid, 100.0, 0.0, False, True)
+    assert pid[P.INTEG] == pytest.approx(20.0) and out == 10.0  # state 20, output uses sat(20) = 5
     for _ in range(10):
-        out = pid_update(pid, 0.0)
-    assert pid.integ == pytest.approx(10.0) and out == 10.0  # still saturated after 10 reversed steps
+        out = pid_update(pid, -100.0, 0.0, False, True)
+    assert pid[P.INTEG] == pytest.approx(10.0) and out == 10.0  # still saturated after 10 reversed steps
 
 
 def test_mixer_halves_with_floor_and_sums_in_double() -> None:
@@ -142,10 +141,10 @@ def test_no_zero_thrust_reset() -> None:
             twin.tick()
     assert firmware.cmd_roll == 0 and firmware.m1 == 0
     assert seed.cmd_thrust == 0.0 and seed.cmd_roll != 0
-    assert seed._controller.attitude.pid_roll_rate.integ != 0.0
+    assert seed._controller.attitude.pid_roll_rate[P.INTEG] != 0.0
 
 
 def test_yaw_rate_ki_is_the_papers_16_67() -> None:
     twin = Stabilizer("seed-simulink")
-    assert twin._controller.attitude.pid_yaw_rate.ki == 16.67
-    assert Stabilizer("2026.08")._controller.attitude.pid_yaw_rate.ki == pytest.approx(16.7, rel=1e-7)
+    assert twin._controller.attitude.pid_yaw_rate[P.KI] == 16.67
+    assert Stabilizer("2026.08")._controller.attitude.pid_yaw_rate[P.KI] == pytest.approx(16.7, rel=1e-7)
