@@ -506,8 +506,9 @@ class AttributeAccess:
 # A serialised FMU state is UTF-8 JSON: {"format": "crazyflie-fmi-twin state", "fmu": <class name>,
 # "version": 1, "state": <value>}. Values: null, booleans, integers and strings as themselves; lists as
 # lists; a Python float as {"f": float.hex()} (a NaN as "nan:" and its 8 bytes in hex, which keeps its
-# payload), a numpy float32 as {"f32": its 32 bits as an integer}, a numpy float64 as {"f64": hex}, a 1-D
-# numpy float32 array as {"a32": [bits, ...]} and a float64 one as {"a64": [hex, ...]}, a tuple
+# payload), a numpy float32 as {"f32": its 32 bits as an integer}, a numpy float64 as {"f64": hex}, a numpy
+# array of float32, float64 or int64 as {"a32": [bits, ...] | "a64": [hex, ...] | "ai": [int, ...],
+# "shape": [...]} (its items flattened in C order), a tuple
 # as {"t": [...]}, a dict as {"d": [[key, value], ...]}, and an instance of one of the FMU's own model
 # classes as {"o": "module:Class", "a": {attribute: value}}. Nothing else can be written or read: restoring
 # creates only these values and instances of classes the FMU's model package already defines (no import,
@@ -558,10 +559,14 @@ def _to_json(value: Any) -> Any:
         return {"f": _hex(value)}
     if isinstance(value, list):
         return [_to_json(v) for v in value]
-    if isinstance(value, np.ndarray) and value.ndim == 1 and value.dtype == np.float32:
-        return {"a32": [int(b) for b in value.view(np.uint32)]}
-    if isinstance(value, np.ndarray) and value.ndim == 1 and value.dtype == np.float64:
-        return {"a64": [_hex(float(v)) for v in value]}
+    if isinstance(value, np.ndarray) and value.dtype in _ARRAY_KINDS:
+        flat = np.ascontiguousarray(value).reshape(-1)
+        shape = [int(n) for n in value.shape]
+        if value.dtype == np.float32:
+            return {"a32": [int(b) for b in flat.view(np.uint32)], "shape": shape}
+        if value.dtype == np.float64:
+            return {"a64": [_hex(float(v)) for v in flat], "shape": shape}
+        return {"ai": [int(v) for v in flat], "shape": shape}
     if isinstance(value, tuple):
         return {"t": [_to_json(v) for v in value]}
     if isinstance(value, dict):
@@ -571,6 +576,35 @@ def _to_json(value: Any) -> Any:
         raise TypeError(f"cannot save a {cls.__name__} in an FMU state")
     attributes = {name: _to_json(v) for name, v in _attributes(value).items()}
     return {"o": f"{cls.__module__}:{cls.__qualname__}", "a": attributes}
+
+
+_ARRAY_KINDS = (np.dtype(np.float32), np.dtype(np.float64), np.dtype(np.int64))
+_INT64 = (-(2**63), 2**63)
+
+
+def _array_from_json(value: dict) -> np.ndarray:
+    shape = value["shape"]
+    if not (isinstance(shape, list) and all(isinstance(n, int) and 0 <= n < 2**31 for n in shape)):
+        raise ValueError("an array in the state has a bad shape")
+    (kind,) = (k for k in value if k != "shape")
+    items = value[kind]
+    if not isinstance(items, list) or len(items) != int(np.prod(shape, dtype=np.int64)):
+        raise ValueError("an array in the state does not hold as many items as its shape says")
+    if kind == "a32":
+        if not all(isinstance(b, int) and 0 <= b < 2**32 for b in items):
+            raise ValueError("a float32 array in the state holds something other than 32-bit patterns")
+        return np.array(items, dtype=np.uint32).view(np.float32).reshape(shape)
+    if kind == "a64":
+        if not all(isinstance(h, str) for h in items):
+            raise ValueError("a float64 array in the state holds something other than hex floats")
+        return np.array([_unhex(h) for h in items], dtype=np.float64).reshape(shape)
+    if kind == "ai":
+        if not all(
+            isinstance(v, int) and not isinstance(v, bool) and _INT64[0] <= v < _INT64[1] for v in items
+        ):
+            raise ValueError("an int64 array in the state holds something other than 64-bit integers")
+        return np.array(items, dtype=np.int64).reshape(shape)
+    raise ValueError(f"unknown array encoding {kind!r}")
 
 
 def _from_json(value: Any, classes: dict[str, type]) -> Any:
@@ -586,14 +620,8 @@ def _from_json(value: Any, classes: dict[str, type]) -> Any:
         return np.float64(_unhex(value["f64"]))
     if "f32" in value and isinstance(value["f32"], int) and 0 <= value["f32"] < 2**32:
         return np.array(value["f32"], dtype=np.uint32).view(np.float32)[()]
-    if "a32" in value and isinstance(value["a32"], list):
-        if not all(isinstance(b, int) and 0 <= b < 2**32 for b in value["a32"]):
-            raise ValueError("a float32 array in the state holds something other than 32-bit patterns")
-        return np.array(value["a32"], dtype=np.uint32).view(np.float32)
-    if "a64" in value and isinstance(value["a64"], list):
-        if not all(isinstance(h, str) for h in value["a64"]):
-            raise ValueError("a float64 array in the state holds something other than hex floats")
-        return np.array([_unhex(h) for h in value["a64"]], dtype=np.float64)
+    if len(value) == 2 and "shape" in value:
+        return _array_from_json(value)
     if "t" in value and isinstance(value["t"], list):
         return tuple(_from_json(v, classes) for v in value["t"])
     if "d" in value and isinstance(value["d"], list):

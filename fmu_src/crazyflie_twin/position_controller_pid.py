@@ -5,6 +5,10 @@ Position and the xy velocities are rotated into the body-yaw frame with the *mea
 here sinf and cosf, which give the same bits). The position PIDs run only in modeAbs; the velocity PIDs on
 every position tick whatever the modes. No anti-windup beyond iLimit 5000 on the integral. The lpf2p(100, 20)
 D-filters carry state but reach no output while kd = 0.
+
+Kernel form (docs/ARCHITECTURE.md): the six PIDs are rows X .. VZ of the controller's PID array; the limits
+and constants are one array of PC_FIELDS entries in the number type (new_constants, set_limits); the
+functions without annotations are kernels.
 """
 
 from __future__ import annotations
@@ -15,8 +19,25 @@ import numpy as np
 
 from .filter import lpf2p_clear
 from .libm import cosf, from_bits, sinf
-from .pid import OUTPUT_LIMIT, PID_LPF, constrain, new_pid, pid_init, pid_reset, pid_update
-from .stabilizer_types import MODE_ABS
+from .pid import OUTPUT_LIMIT, PID_LPF, constrain, pid_init, pid_reset, pid_update
+from .stabilizer_types import (
+    MODE_ABS,
+    SP_MODE,
+    SP_VELOCITY_BODY,
+    SP_VX,
+    SP_VY,
+    SP_VZ,
+    SP_X,
+    SP_Y,
+    SP_Z,
+    ST_VX,
+    ST_VY,
+    ST_VZ,
+    ST_X,
+    ST_Y,
+    ST_YAW,
+    ST_Z,
+)  # fmt: skip
 
 POSITION_RATE = 100
 PID_FILT_CUTOFF = 20.0
@@ -25,152 +46,137 @@ VEL_MAX_OVERHEAD = 1.10
 THRUST_SCALE = 1000.0
 UINT16_MAX = 65535
 
+# rows of the controller's PID array (attitude_pid_controller.py has 0..5)
+X, Y, Z, VX, VY, VZ = range(6, 12)
+POSITION_PIDS = {"pid_x": X, "pid_y": Y, "pid_z": Z, "pid_vx": VX, "pid_vy": VY, "pid_vz": VZ}
+(
+    THRUST_BASE, THRUST_MIN, R_LIMIT, P_LIMIT, X_VEL_MAX, Y_VEL_MAX, Z_VEL_MAX,
+    K_PI, K_180, K_RP_OVERHEAD, K_VEL_OVERHEAD, K_HALF, K_THRUST_SCALE, K_LIM_VZ, K_ZERO, K_UINT16_MAX,
+) = range(16)  # fmt: skip
+PC_FIELDS = 16
 
-class PositionController:
-    __slots__ = (
-        "pid_x",
-        "pid_y",
-        "pid_z",
-        "pid_vx",
-        "pid_vy",
-        "pid_vz",
-        "thrust_base",
-        "thrust_min",
-        "r_limit",
-        "p_limit",
-        "x_vel_max",
-        "y_vel_max",
-        "z_vel_max",
-        "glibc",
-        "k",
-    )
 
-    def __init__(self, profile) -> None:
-        num = profile.num
+def new_constants(profile) -> np.ndarray:  # noqa: ANN001 - a Profile
+    """The position controller's constants in the profile's number type (limits zero until set_limits)."""
+    f32 = profile.num is np.float32
+    num = profile.num
+    pc = np.zeros(PC_FIELDS, dtype=np.float32 if f32 else np.float64)
+    pc[K_PI] = from_bits(0x40490FDB) if f32 else math.pi
+    pc[K_180] = 180.0
+    pc[K_RP_OVERHEAD] = RP_LIMIT_OVERHEAD
+    pc[K_VEL_OVERHEAD] = VEL_MAX_OVERHEAD
+    pc[K_HALF] = 0.5
+    pc[K_THRUST_SCALE] = THRUST_SCALE
+    pc[K_LIM_VZ] = num(UINT16_MAX // 2) / num(THRUST_SCALE) if f32 else profile.vz_output_limit
+    pc[K_UINT16_MAX] = UINT16_MAX
+    return pc
 
-        def new():
-            return new_pid(num, profile.d_on_measurement, profile.integral_limit_on_state)
 
-        self.pid_x, self.pid_y, self.pid_z = new(), new(), new()
-        self.pid_vx, self.pid_vy, self.pid_vz = new(), new(), new()
-        self.glibc = profile.glibc
-        f32 = num is np.float32
-        self.k = {
-            "pi": from_bits(0x40490FDB) if f32 else math.pi,
-            "180": num(180.0),
-            "rp_overhead": num(RP_LIMIT_OVERHEAD),
-            "vel_overhead": num(VEL_MAX_OVERHEAD),
-            "half": num(0.5),
-            "thrust_scale": num(THRUST_SCALE),
-            "lim_vz": num(UINT16_MAX // 2) / num(THRUST_SCALE) if f32 else profile.vz_output_limit,
-            "zero": num(0.0),
-            "uint16_max": num(UINT16_MAX),
-            "filters": profile.position_d_filters,
-        }
-        self.thrust_base = self.thrust_min = num(0.0)
-        self.r_limit = self.p_limit = self.x_vel_max = self.y_vel_max = self.z_vel_max = num(0.0)
+def position_controller_init(
+    pids: np.ndarray, pc: np.ndarray, params: dict[str, float], filters: bool
+) -> None:
+    num = np.float32 if pids.dtype == np.float32 else float
+    dt = num(1.0) / num(float(POSITION_RATE))
+    for row, group, axis in (
+        (X, "posCtlPid", "x"), (Y, "posCtlPid", "y"), (Z, "posCtlPid", "z"),
+        (VX, "velCtlPid", "vx"), (VY, "velCtlPid", "vy"), (VZ, "velCtlPid", "vz"),
+    ):  # fmt: skip
+        p = f"{group}.{axis}"
+        kff = params[p + ("KFF" if group == "velCtlPid" else "Kff")]
+        pid_init(
+            pids[row], 0.0, params[p + "Kp"], params[p + "Ki"], params[p + "Kd"], kff, dt,
+            float(POSITION_RATE), PID_FILT_CUTOFF, filters,
+        )  # fmt: skip
+    set_limits(pc, params)
 
-    def position_controller_init(self, params: dict[str, float]) -> None:
-        num = type(self.k["zero"])
-        dt = num(1.0) / num(float(POSITION_RATE))
-        filt = self.k["filters"]
-        for pid, group, axis in (
-            (self.pid_x, "posCtlPid", "x"),
-            (self.pid_y, "posCtlPid", "y"),
-            (self.pid_z, "posCtlPid", "z"),
-            (self.pid_vx, "velCtlPid", "vx"),
-            (self.pid_vy, "velCtlPid", "vy"),
-            (self.pid_vz, "velCtlPid", "vz"),
-        ):
-            p = f"{group}.{axis}"
-            kff = params[p + ("KFF" if group == "velCtlPid" else "Kff")]
-            pid_init(
-                pid, 0.0, params[p + "Kp"], params[p + "Ki"], params[p + "Kd"], kff, dt,
-                float(POSITION_RATE), PID_FILT_CUTOFF, filt,
-            )  # fmt: skip
-        self.set_limits(params)
 
-    def set_limits(self, params: dict[str, float]) -> None:
-        num = type(self.k["zero"])
-        self.thrust_base = num(int(params["posCtlPid.thrustBase"]))
-        self.thrust_min = num(int(params["posCtlPid.thrustMin"]))
-        self.r_limit = num(params["posCtlPid.rLimit"])
-        self.p_limit = num(params["posCtlPid.pLimit"])
-        self.x_vel_max = num(params["posCtlPid.xVelMax"])
-        self.y_vel_max = num(params["posCtlPid.yVelMax"])
-        self.z_vel_max = num(params["posCtlPid.zVelMax"])
+def set_limits(pc: np.ndarray, params: dict[str, float]) -> None:
+    pc[THRUST_BASE] = int(params["posCtlPid.thrustBase"])
+    pc[THRUST_MIN] = int(params["posCtlPid.thrustMin"])
+    pc[R_LIMIT] = params["posCtlPid.rLimit"]
+    pc[P_LIMIT] = params["posCtlPid.pLimit"]
+    pc[X_VEL_MAX] = params["posCtlPid.xVelMax"]
+    pc[Y_VEL_MAX] = params["posCtlPid.yVelMax"]
+    pc[Z_VEL_MAX] = params["posCtlPid.zVelMax"]
 
-    def _sin_cos(self, yaw_deg):
-        k = self.k
-        psi = (yaw_deg * k["pi"]) / k["180"]
-        if self.glibc:
-            return np.float32(sinf(psi)), np.float32(cosf(psi))
-        return math.sin(psi), math.cos(psi)
 
-    def position_controller(self, attitude, setpoint, state):
-        """Writes attitude.roll/pitch (deg) and returns the thrust (counts)."""
-        k = self.k
-        self.pid_x[OUTPUT_LIMIT] = self.x_vel_max * k["vel_overhead"]
-        self.pid_y[OUTPUT_LIMIT] = self.y_vel_max * k["vel_overhead"]
-        z_max = self.z_vel_max if self.z_vel_max > k["half"] else k["half"]  # fmaxf(zVelMax, 0.5f)
-        self.pid_z[OUTPUT_LIMIT] = z_max * k["vel_overhead"]
+def yaw_sin_cos(pc, yaw_deg, glibc):  # noqa: ANN001, ANN201 - a kernel
+    psi = (yaw_deg * pc[K_PI]) / pc[K_180]
+    if glibc:
+        return np.float32(sinf(psi)), np.float32(cosf(psi))
+    return math.sin(psi), math.cos(psi)
 
-        s, c = self._sin_cos(state.attitude.yaw)
-        sp_pos = setpoint.position
-        pos = state.position
-        setp_body_x = (sp_pos.x * c) + (sp_pos.y * s)
-        setp_body_y = (sp_pos.y * c) - (sp_pos.x * s)
-        state_body_x = (pos.x * c) + (pos.y * s)
-        state_body_y = (pos.y * c) - (pos.x * s)
 
-        sp_vel = setpoint.velocity
-        vsx, vsy, vsz = sp_vel.x, sp_vel.y, sp_vel.z
-        mode = setpoint.mode
-        if mode[0] == MODE_ABS:
-            vsx = pid_update(self.pid_x, setp_body_x, state_body_x, False, True)
-        elif not setpoint.velocity_body:
-            vsx = (sp_vel.x * c) + (sp_vel.y * s)
-        if mode[1] == MODE_ABS:
-            vsy = pid_update(self.pid_y, setp_body_y, state_body_y, False, True)
-        elif not setpoint.velocity_body:
-            vsy = (sp_vel.y * c) - (sp_vel.x * s)
-        if mode[2] == MODE_ABS:
-            vsz = pid_update(self.pid_z, sp_pos.z, pos.z, False, True)
-        return self.velocity_controller(attitude, vsx, vsy, vsz, state)
+def position_controller(pids, pc, sp, spm, st, glibc):  # noqa: ANN001, ANN201 - a kernel
+    """positionController then velocityController: (desired roll, desired pitch (deg), thrust (counts)).
 
-    def velocity_controller(self, attitude, vsx, vsy, vsz, state):
-        k = self.k
-        self.pid_vx[OUTPUT_LIMIT] = self.p_limit * k["rp_overhead"]
-        self.pid_vy[OUTPUT_LIMIT] = self.r_limit * k["rp_overhead"]
-        self.pid_vz[OUTPUT_LIMIT] = k["lim_vz"]
+    sp, spm: the setpoint's values and modes; st: the state (stabilizer_types.py layouts)."""
+    vel_overhead = pc[K_VEL_OVERHEAD]
+    pids[X][OUTPUT_LIMIT] = pc[X_VEL_MAX] * vel_overhead
+    pids[Y][OUTPUT_LIMIT] = pc[Y_VEL_MAX] * vel_overhead
+    z_vel_max = pc[Z_VEL_MAX]
+    z_max = z_vel_max if z_vel_max > pc[K_HALF] else pc[K_HALF]  # fmaxf(zVelMax, 0.5f)
+    pids[Z][OUTPUT_LIMIT] = z_max * vel_overhead
 
-        s, c = self._sin_cos(state.attitude.yaw)
-        vel = state.velocity
-        state_body_vx = (vel.x * c) + (vel.y * s)
-        state_body_vy = (vel.y * c) - (vel.x * s)
+    s, c = yaw_sin_cos(pc, st[ST_YAW], glibc)
+    sp_x, sp_y = sp[SP_X], sp[SP_Y]
+    x, y = st[ST_X], st[ST_Y]
+    setp_body_x = (sp_x * c) + (sp_y * s)
+    setp_body_y = (sp_y * c) - (sp_x * s)
+    state_body_x = (x * c) + (y * s)
+    state_body_y = (y * c) - (x * s)
 
-        attitude.pitch = -pid_update(self.pid_vx, vsx, state_body_vx, False, True)
-        attitude.roll = -pid_update(self.pid_vy, vsy, state_body_vy, False, True)
-        attitude.roll = constrain(attitude.roll, -self.r_limit, self.r_limit)
-        attitude.pitch = constrain(attitude.pitch, -self.p_limit, self.p_limit)
+    sp_vx, sp_vy = sp[SP_VX], sp[SP_VY]
+    vsx, vsy, vsz = sp_vx, sp_vy, sp[SP_VZ]
+    velocity_body = spm[SP_VELOCITY_BODY] != 0
+    if spm[SP_MODE + 0] == MODE_ABS:
+        vsx = pid_update(pids[X], setp_body_x, state_body_x, False, True)
+    elif not velocity_body:
+        vsx = (sp_vx * c) + (sp_vy * s)
+    if spm[SP_MODE + 1] == MODE_ABS:
+        vsy = pid_update(pids[Y], setp_body_y, state_body_y, False, True)
+    elif not velocity_body:
+        vsy = (sp_vy * c) - (sp_vx * s)
+    if spm[SP_MODE + 2] == MODE_ABS:
+        vsz = pid_update(pids[Z], sp[SP_Z], st[ST_Z], False, True)
+    return velocity_controller(pids, pc, vsx, vsy, vsz, st, glibc)
 
-        thrust_raw = pid_update(self.pid_vz, vsz, vel.z, False, True)
-        thrust = (thrust_raw * k["thrust_scale"]) + self.thrust_base
-        if thrust < self.thrust_min:
-            thrust = self.thrust_min
-        return constrain(thrust, k["zero"], k["uint16_max"])
 
-    def position_controller_reset_all_pid(self, x_actual, y_actual, z_actual) -> None:
-        """2026.08 passes the state position (velocity PIDs get 0); 2023.11 callers pass zeros."""
-        zero = self.k["zero"]
-        pid_reset(self.pid_x, x_actual)
-        pid_reset(self.pid_y, y_actual)
-        pid_reset(self.pid_z, z_actual)
-        pid_reset(self.pid_vx, zero)
-        pid_reset(self.pid_vy, zero)
-        pid_reset(self.pid_vz, zero)
+def velocity_controller(pids, pc, vsx, vsy, vsz, st, glibc):  # noqa: ANN001, ANN201 - a kernel
+    rp_overhead = pc[K_RP_OVERHEAD]
+    r_limit, p_limit = pc[R_LIMIT], pc[P_LIMIT]
+    pids[VX][OUTPUT_LIMIT] = p_limit * rp_overhead
+    pids[VY][OUTPUT_LIMIT] = r_limit * rp_overhead
+    pids[VZ][OUTPUT_LIMIT] = pc[K_LIM_VZ]
 
-    def position_controller_reset_all_filters(self) -> None:
-        if self.k["filters"]:
-            for pid in (self.pid_x, self.pid_y, self.pid_z, self.pid_vx, self.pid_vy, self.pid_vz):
-                lpf2p_clear(pid, PID_LPF)
+    s, c = yaw_sin_cos(pc, st[ST_YAW], glibc)
+    vx, vy = st[ST_VX], st[ST_VY]
+    state_body_vx = (vx * c) + (vy * s)
+    state_body_vy = (vy * c) - (vx * s)
+
+    pitch = -pid_update(pids[VX], vsx, state_body_vx, False, True)
+    roll = -pid_update(pids[VY], vsy, state_body_vy, False, True)
+    roll = constrain(roll, -r_limit, r_limit)
+    pitch = constrain(pitch, -p_limit, p_limit)
+
+    thrust_raw = pid_update(pids[VZ], vsz, st[ST_VZ], False, True)
+    thrust = (thrust_raw * pc[K_THRUST_SCALE]) + pc[THRUST_BASE]
+    if thrust < pc[THRUST_MIN]:
+        thrust = pc[THRUST_MIN]
+    return roll, pitch, constrain(thrust, pc[K_ZERO], pc[K_UINT16_MAX])
+
+
+def position_controller_reset_all_pid(pids, x, y, z, zero):  # noqa: ANN001, ANN201 - a kernel
+    """2026.08 passes the state position (velocity PIDs get 0); 2023.11 callers pass zeros."""
+    pid_reset(pids[X], x)
+    pid_reset(pids[Y], y)
+    pid_reset(pids[Z], z)
+    pid_reset(pids[VX], zero)
+    pid_reset(pids[VY], zero)
+    pid_reset(pids[VZ], zero)
+
+
+def position_controller_reset_all_filters(pids, filters):  # noqa: ANN001, ANN201 - a kernel
+    if filters:
+        for row in range(X, VZ + 1):
+            lpf2p_clear(pids[row], PID_LPF)

@@ -31,7 +31,27 @@ from .power_distribution_quadrotor import (
 )
 from .profiles import DEFAULT_PROPELLERS, DEFAULT_RELEASE, check_propellers, get_profile
 from .sensors import GyroFilter
-from .stabilizer_types import MODES_NULL, MODES_POSITION, Control, SensorData, Setpoint, State
+from .stabilizer_types import (
+    MODES_NULL,
+    MODES_POSITION,
+    SP_X,
+    SP_Y,
+    SP_YAW,
+    SP_Z,
+    ST_PITCH,
+    ST_ROLL,
+    ST_VX,
+    ST_VY,
+    ST_VZ,
+    ST_X,
+    ST_Y,
+    ST_YAW,
+    ST_Z,
+    Control,
+    SensorData,
+    Setpoint,
+    State,
+)  # fmt: skip
 from .supervisor import Supervisor
 
 RAD2DEG = 180.0 / math.pi
@@ -48,7 +68,8 @@ INPUT_START = {"sp_active": True, "z_sp": 0.5, "vbat": 3.7}  # pmInit starts the
 _COMMANDER_ATTRS = ("commander", "supervisor", "_hl_setpoint", "acc_x", "acc_y", "acc_z")
 _STATE_ATTRS = (
     "_controller", "_gyro_filter", "_control", "_setpoint", "_state", "_sensors", "_mixer",
-    "_step", "_next_index", "_vbat_filtered", "_vbat_used", "_u", "_bc", "_m", "_pwm", "_capped",
+    "_step", "_next_index", "_sp_mode_active", "_vbat_filtered", "_vbat_used", "_u", "_bc", "_m", "_pwm",
+    "_capped",
 )  # fmt: skip
 
 
@@ -93,16 +114,16 @@ class Stabilizer:
         ctl = self._controller
         if group in ("pid_attitude", "pid_rate"):
             axis, gain = field.split("_")
-            pid = getattr(ctl.attitude, f"pid_{axis}" + ("_rate" if group == "pid_rate" else ""))
+            pid = ctl.pid(f"pid_{axis}" + ("_rate" if group == "pid_rate" else ""))
             pid[GAINS[gain]] = value
         elif group in ("posCtlPid", "velCtlPid") and field[-2:] in ("Kp", "Ki", "Kd", "ff", "FF"):
             axis, gain = (
                 (field[:-3], field[-3:]) if field.endswith(("Kff", "KFF")) else (field[:-2], field[-2:])
             )
-            pid = getattr(ctl.position, f"pid_{axis}")
+            pid = ctl.pid(f"pid_{axis}")
             pid[GAINS[{"Kp": "kp", "Ki": "ki", "Kd": "kd", "Kff": "kff", "KFF": "kff"}[gain]]] = value
         else:
-            ctl.position.set_limits(self._params)
+            ctl.set_limits(self._params)
 
     def reset(self) -> None:
         """Boot state: every memory zero, tick counter 1, the 2026.08 voltage filter at 4.2 V."""
@@ -123,6 +144,7 @@ class Stabilizer:
         self._vbat_used = zero
         self._vbat_gain = num(VBAT_LPF_GAIN)
         self._step = 1
+        self._sp_mode_active = None  # the sp_active whose modes the controller's spm holds
         self._next_index = None
         self._u = [0, 0, 0, 0]
         self._bc = [0, 0, 0, 0]
@@ -220,8 +242,19 @@ class Stabilizer:
             sp_pos.x = sp_pos.y = sp_pos.z = zero
             setpoint.attitude.yaw = zero
 
-        control = self._control
-        self._controller.controller_pid(control, setpoint, sensors, state, step)
+        # the controller's own arrays, filled directly (ControllerPid.controller_pid packs the structs)
+        ctl = self._controller
+        st = ctl.st
+        st[ST_ROLL], st[ST_PITCH], st[ST_YAW] = roll, pitch, yaw
+        st[ST_X], st[ST_Y], st[ST_Z], st[ST_VX], st[ST_VY], st[ST_VZ] = x, y, z, vx, vy, vz
+        sp = ctl.sp
+        sp[SP_X], sp[SP_Y], sp[SP_Z], sp[SP_YAW] = sp_pos.x, sp_pos.y, sp_pos.z, setpoint.attitude.yaw
+        if self.sp_active != self._sp_mode_active:
+            ctl.spm[:7] = setpoint.mode
+            self._sp_mode_active = self.sp_active
+        gyro = sensors.gyro
+        ctl.run(gyro.x, gyro.y, gyro.z, step)
+        ctl.unpack_control(self._control)
 
         # controlMotors
         if self.profile.seed_motor_path:
@@ -264,10 +297,9 @@ class Stabilizer:
         rpyt = cmd.rpyt_decoder
         if rpyt.position_reset_requested:  # alt-hold's first packet resets the position PIDs and filters
             rpyt.position_reset_requested = False
-            zero = self._controller.zero
-            self._controller.position.position_controller_reset_all_pid(zero, zero, zero)
-            self._controller.position.position_controller_reset_all_filters()
+            self._controller.reset_position_pids()
         self._controller.controller_pid(self._control, setpoint, sensors, state, step)
+        self._sp_mode_active = None  # the struct path wrote other modes into the controller's arrays
         run = sup.are_motors_allowed_to_run() if fw2026 else allowed
         if run:
             self._control_motors(vbat)

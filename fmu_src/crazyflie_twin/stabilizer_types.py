@@ -18,6 +18,39 @@ MODES_NULL = (MODE_DISABLE,) * 7
 MODES_POSITION = (MODE_ABS, MODE_ABS, MODE_ABS, MODE_DISABLE, MODE_DISABLE, MODE_ABS, MODE_DISABLE)
 
 
+# The kernels' form of setpoint_t and state_t (docs/ARCHITECTURE.md): the values in one array of the number
+# type, the modes (and velocity_body) in one int array.
+(
+    SP_X, SP_Y, SP_Z, SP_ROLL, SP_PITCH, SP_YAW, SP_RATE_ROLL, SP_RATE_PITCH, SP_RATE_YAW,
+    SP_VX, SP_VY, SP_VZ, SP_THRUST,
+) = range(13)  # fmt: skip
+SP_FIELDS = 13
+SP_MODE = 0  # spm[SP_MODE + k]: mode k of (x, y, z, roll, pitch, yaw, quat)
+SP_VELOCITY_BODY = 7
+SPM_FIELDS = 8
+ST_ROLL, ST_PITCH, ST_YAW, ST_X, ST_Y, ST_Z, ST_VX, ST_VY, ST_VZ = range(9)
+ST_FIELDS = 9
+
+
+def pack_setpoint(setpoint, sp, spm) -> None:  # noqa: ANN001 - a Setpoint or commander_types.FullSetpoint
+    """setpoint's fields into the kernels' arrays sp (values) and spm (modes)."""
+    pos, att, rate, vel = setpoint.position, setpoint.attitude, setpoint.attitude_rate, setpoint.velocity
+    sp[SP_X], sp[SP_Y], sp[SP_Z] = pos.x, pos.y, pos.z
+    sp[SP_ROLL], sp[SP_PITCH], sp[SP_YAW] = att.roll, att.pitch, att.yaw
+    sp[SP_RATE_ROLL], sp[SP_RATE_PITCH], sp[SP_RATE_YAW] = rate.roll, rate.pitch, rate.yaw
+    sp[SP_VX], sp[SP_VY], sp[SP_VZ] = vel.x, vel.y, vel.z
+    sp[SP_THRUST] = setpoint.thrust
+    spm[:7] = setpoint.mode
+    spm[SP_VELOCITY_BODY] = 1 if setpoint.velocity_body else 0
+
+
+def pack_state(state, st) -> None:  # noqa: ANN001 - a State
+    att, pos, vel = state.attitude, state.position, state.velocity
+    st[ST_ROLL], st[ST_PITCH], st[ST_YAW] = att.roll, att.pitch, att.yaw
+    st[ST_X], st[ST_Y], st[ST_Z] = pos.x, pos.y, pos.z
+    st[ST_VX], st[ST_VY], st[ST_VZ] = vel.x, vel.y, vel.z
+
+
 class Attitude:
     """attitude_t: roll, pitch, yaw (deg or deg/s depending on use)."""
 

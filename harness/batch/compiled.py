@@ -17,8 +17,11 @@ from collections.abc import Callable
 import numba
 import numpy as np
 from crazyflie_plant import ground, kernels, rigid_body, rotors
+from crazyflie_twin import attitude_pid_controller as twin_attitude
+from crazyflie_twin import controller_pid as twin_controller
 from crazyflie_twin import filter as twin_filter
 from crazyflie_twin import pid as twin_pid
+from crazyflie_twin import position_controller_pid as twin_position
 
 _OPTIONS = {"nogil": True, "cache": False, "fastmath": False, "error_model": "numpy"}
 
@@ -55,14 +58,22 @@ def _plant_kernels() -> dict[str, Callable]:
 
 
 def _twin_kernels() -> dict[str, Callable]:
-    leaves = {
-        "lpf2p_apply": compile_kernel(twin_filter.lpf2p_apply, {}),
-        "lpf2p_clear": compile_kernel(twin_filter.lpf2p_clear, {}),
-        "constrain": compile_kernel(twin_pid.constrain, {}),
-        "wrap180": compile_kernel(twin_pid.wrap180, {}),
-        "pid_reset": compile_kernel(twin_pid.pid_reset, {}),
-    }
-    return {**leaves, "pid_update": compile_kernel(twin_pid.pid_update, leaves)}
+    """The PID controller's kernels, each compiled after its callees (listed leaves first)."""
+    order = (
+        twin_filter.lpf2p_apply, twin_filter.lpf2p_clear, twin_pid.constrain, twin_pid.wrap180,
+        twin_pid.pid_reset, twin_pid.pid_update, twin_attitude.saturate_signed_int16,
+        twin_attitude.saturate_int16_floor, twin_attitude.attitude_controller_correct_attitude_pid,
+        twin_attitude.attitude_controller_correct_rate_pid, twin_attitude.attitude_controller_reset_all_pid,
+        twin_position.yaw_sin_cos, twin_position.velocity_controller, twin_position.position_controller,
+        twin_position.position_controller_reset_all_pid, twin_position.position_controller_reset_all_filters,
+        twin_controller.cap_angle, twin_controller.controller_pid_reinitialize,
+        twin_controller.controller_pid_reset_2023, twin_controller.controller_pid,
+    )  # fmt: skip
+    done: dict[str, Callable] = {}
+    for func in order:
+        callees = {name: done[name] for name in func.__code__.co_names if name in done}
+        done[func.__name__] = compile_kernel(func, callees)
+    return done
 
 
 PLANT = _plant_kernels()
@@ -71,6 +82,7 @@ _pid_update = TWIN["pid_update"]
 _pid_reset = TWIN["pid_reset"]
 _lpf2p_apply = TWIN["lpf2p_apply"]
 _lpf2p_clear = TWIN["lpf2p_clear"]
+_controller_pid = TWIN["controller_pid"]
 _rk4_substep = PLANT["rk4_substep"]
 _effects_substep = PLANT["effects_substep"]
 _quat_to_euler = PLANT["quat_to_euler"]
@@ -168,6 +180,18 @@ def lpf2p_clear_lanes(filters, offset, mask):  # noqa: ANN001, ANN201 - compiled
             _lpf2p_clear(filters[i], offset)
 
 
+@numba.njit(**_OPTIONS)
+def controller_lanes(pids, c, pc, ci, pf, sp, spm, st, gyro, step):  # noqa: ANN001, ANN201 - compiled
+    """controller_pid.controller_pid on every lane, in place: pids (N, 12, PID_FIELDS), c, pc, ci, sp, spm,
+    st (N, fields) as controller_pid.py and stabilizer_types.py lay them out, pf the profile's switches (a
+    tuple of ints), gyro (N, 3) sensorData.gyro in deg/s."""
+    for i in range(pids.shape[0]):
+        p = gyro[i, 0]
+        q = gyro[i, 1]
+        r = gyro[i, 2]
+        _controller_pid(pids[i], c[i], pc[i], ci[i], pf, sp[i], spm[i], st[i], p, q, r, step)
+
+
 def warm_up() -> None:
     """Compile the lane loops now (a few seconds, once per process) rather than inside the first tick."""
     n = 1
@@ -184,6 +208,16 @@ def warm_up() -> None:
         pid_reset_lanes(pids, v, yes)
         lpf2p_lanes(pids, twin_pid.PID_LPF, v, v)
         lpf2p_clear_lanes(pids, twin_pid.PID_LPF, yes)
+    from crazyflie_twin.profiles import PROFILES
+
+    for profile in PROFILES.values():
+        ctl = twin_controller.ControllerPid(profile)
+        g = np.zeros((n, 3), dtype=ctl.c.dtype)
+        pf = tuple(int(v) for v in ctl.pf)
+        controller_lanes(
+            ctl.pids[None], ctl.c[None], ctl.pc[None], ctl.ci[None], pf, ctl.sp[None], ctl.spm[None],
+            ctl.st[None], g, 1,
+        )  # fmt: skip
     for structure in ((False, False, False), (True, True, True)):
         effects_lanes(
             np.zeros((n, 17)), np.ones((n, 14)), structure, np.zeros((17, n)), np.zeros(n, dtype=bool),

@@ -19,52 +19,62 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from crazyflie_twin import pid as P
+from crazyflie_twin.controller_pid import (
+    ACTUATOR_THRUST,
+    AD_PITCH,
+    AD_ROLL,
+    AD_YAW,
+    BAD_YAW,
+    CMD_THRUST_LOG,
+    CONTROL_PITCH,
+    CONTROL_ROLL,
+    CONTROL_THRUST,
+    CONTROL_YAW,
+    RD_PITCH,
+    RD_ROLL,
+    RD_YAW,
+    ControllerPid,
+    profile_switches,
+)  # fmt: skip
 from crazyflie_twin.filter import new_lpf2p
-from crazyflie_twin.libm import from_bits
 from crazyflie_twin.params import check_parameters, parameter_defaults
-from crazyflie_twin.pid import new_pid, pid_init
 from crazyflie_twin.profiles import DEFAULT_PROPELLERS, PROPELLERS, get_profile
+from crazyflie_twin.stabilizer_types import (
+    MODES_NULL,
+    MODES_POSITION,
+    SP_FIELDS,
+    SP_X,
+    SP_Y,
+    SP_YAW,
+    SP_Z,
+    SPM_FIELDS,
+    ST_FIELDS,
+    ST_PITCH,
+    ST_ROLL,
+    ST_VX,
+    ST_VY,
+    ST_VZ,
+    ST_X,
+    ST_Y,
+    ST_YAW,
+    ST_Z,
+)  # fmt: skip
 
-from harness.batch.compiled import lpf2p_clear_lanes, lpf2p_lanes, pid_lanes, pid_reset_lanes
-from harness.batch.lanes import Lanes, column
+from harness.batch.compiled import controller_lanes, lpf2p_lanes
+from harness.batch.lanes import Lanes
 from harness.batch.vlibm import vlibm
 
 RAD2DEG = 180.0 / math.pi
 INT16_MAX = 32767
 UINT16_MAX = 65535
 INT32_MIN = -(2**31)
-ATTITUDE_DIVIDER = 2  # 1000 Hz / 500 Hz
-POSITION_DIVIDER = 10  # 1000 Hz / 100 Hz
-CAP_ANGLE_RANGE = 1.0e7
-# attitude_pid_controller.py: integration limits and (unused, D-filters off) cutoffs
-ATTITUDE_I_LIMITS = {"roll": 20.0, "pitch": 20.0, "yaw": 360.0}
-RATE_I_LIMITS = {"roll": 33.3, "pitch": 33.3, "yaw": 166.7}
-DEFAULT_PID_INTEGRATION_LIMIT = 5000.0
+ATTITUDE_DIVIDER = 2  # 1000 Hz / 500 Hz (the seed mixer's hold)
 GYRO_LPF = (1000.0, 80.0)
-POSITION_LPF = (100.0, 20.0)
 SEED_GYRO_A = math.exp(-2.0 * math.pi * 116.0 / 1000.0)
 VBAT_LPF_START = 4.2
 VBAT_LPF_GAIN = 0.01
-
-
-def constrain(value, low, high):  # noqa: ANN001, ANN201 - arrays or scalars
-    """fminf(high, fmaxf(low, value)) on arrays, as pid.constrain: a NaN value gives low."""
-    value = np.where(value > low, value, low)
-    return np.where(value < high, value, high)
-
-
-def new_pids(n: int, prof, dt, i_limit, gains: dict[str, np.ndarray], filt: tuple | None) -> np.ndarray:  # noqa: ANN001
-    """(n, PID_FIELDS): one pid.PidObject per lane as pid_init leaves it, with per-lane gains; filt is
-    (sampling rate, cutoff) of the D-filter, or None."""
-    template = new_pid(prof.num, prof.d_on_measurement, prof.integral_limit_on_state)
-    rate, cutoff = filt if filt is not None else (0.0, 0.0)
-    pid_init(template, 0.0, 0.0, 0.0, 0.0, 0.0, dt, rate, cutoff, filt is not None)
-    template[P.I_LIMIT] = i_limit
-    pids = np.tile(template, (n, 1))
-    for gain, values in gains.items():
-        pids[:, P.GAINS[gain]] = values
-    return pids
+_MODES_POSITION = np.array(MODES_POSITION, dtype=np.int64)
+_MODES_NULL = np.array(MODES_NULL, dtype=np.int64)
 
 
 def trunc_int32(x: np.ndarray) -> np.ndarray:
@@ -85,18 +95,6 @@ def c_int(x: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         plain = np.where(finite, x, 0).astype(np.int64)
     return np.where(lane_bad, trunc_int32(x), plain)
-
-
-def saturate_int16(v: np.ndarray) -> np.ndarray:
-    """saturate_signed_int16: clamp to +-32767, NaN -> 0, else truncation toward zero."""
-    clean = np.where(v != v, 0, v)
-    return np.trunc(np.clip(clean, -INT16_MAX, INT16_MAX)).astype(np.int64)
-
-
-def saturate_int16_floor(v: np.ndarray) -> np.ndarray:
-    """seed-simulink: floor, saturating to [-32768, 32767], NaN -> 0."""
-    clean = np.where(v != v, 0, v)
-    return np.floor(np.clip(clean, -32768, INT16_MAX)).astype(np.int64)
 
 
 # Internal values the scalar Stabilizer exposes as attributes, by the same names (for recording and tests).
@@ -140,45 +138,23 @@ class BatchStabilizer(Lanes):
         num = self.num = prof.num
         dt = self.dtype = np.float32 if num is np.float32 else np.float64
 
-        def par(name: str) -> np.ndarray:
-            return column([v[name] for v in lanes], dt)
-
         self.zero = num(0.0)
-        self.k180, self.k360 = num(180.0), num(360.0)
-        self.dt_att = num(1.0) / num(500.0)
-        dt_pos = num(1.0) / num(100.0)
-
-        def gains(group: str, axis: str, snake: bool) -> dict[str, np.ndarray]:
-            if snake:
-                names = {g: f"{group}.{axis}_{g}" for g in ("kp", "ki", "kd", "kff")}
-            else:
-                ff = "KFF" if group == "velCtlPid" else "Kff"
-                names = {"kp": f"{group}.{axis}Kp", "ki": f"{group}.{axis}Ki", "kd": f"{group}.{axis}Kd"}
-                names["kff"] = f"{group}.{axis}{ff}"
-            return {g: par(name) for g, name in names.items()}
-
-        self.all_lanes = np.ones(n, dtype=bool)
-        self.att = {
-            a: new_pids(n, prof, self.dt_att, ATTITUDE_I_LIMITS[a], gains("pid_attitude", a, True), None)
-            for a in ("roll", "pitch", "yaw")
-        }
-        self.rate = {
-            a: new_pids(n, prof, self.dt_att, RATE_I_LIMITS[a], gains("pid_rate", a, True), None)
-            for a in ("roll", "pitch", "yaw")
-        }
-        self._pos_filters = prof.position_d_filters
-        filt = POSITION_LPF if prof.position_d_filters else None
-        self.pos = {}
-        for group, axes in (("posCtlPid", ("x", "y", "z")), ("velCtlPid", ("vx", "vy", "vz"))):
-            for a in axes:
-                limit = DEFAULT_PID_INTEGRATION_LIMIT
-                self.pos[a] = new_pids(n, prof, dt_pos, limit, gains(group, a, False), filt)
-        self.thrust_base = column([num(int(v["posCtlPid.thrustBase"])) for v in lanes], dt)
-        self.thrust_min = column([num(int(v["posCtlPid.thrustMin"])) for v in lanes], dt)
-        self.r_limit, self.p_limit = par("posCtlPid.rLimit"), par("posCtlPid.pLimit")
-        self.x_vel_max, self.y_vel_max = par("posCtlPid.xVelMax"), par("posCtlPid.yVelMax")
-        self.z_vel_max = par("posCtlPid.zVelMax")
-        self._k_pos(prof)
+        # one scalar ControllerPid per lane, initialised as the FMU initialises its own, stacked into lanes
+        controllers = []
+        for values in lanes:
+            ctl = ControllerPid(prof)
+            ctl.controller_pid_init(values)
+            controllers.append(ctl)
+        self.pids = np.stack([ctl.pids for ctl in controllers])
+        self.c = np.stack([ctl.c for ctl in controllers])
+        self.pc = np.stack([ctl.pc for ctl in controllers])
+        self.ci = np.stack([ctl.ci for ctl in controllers])
+        # shared by every lane: a tuple, so that Lanes.keep leaves it whole
+        self.pf = tuple(int(v) for v in profile_switches(prof))
+        self.sp = np.zeros((n, SP_FIELDS), dtype=dt)
+        self.spm = np.zeros((n, SPM_FIELDS), dtype=np.int64)
+        self.st = np.zeros((n, ST_FIELDS), dtype=dt)
+        self.gyro_lanes = np.zeros((n, 3), dtype=dt)
         # sensors
         if prof.gyro_filter == "lpf2p":
             self.gyro_lpf = [np.tile(new_lpf2p(num, *GYRO_LPF), (n, 1)) for _ in range(3)]
@@ -186,14 +162,6 @@ class BatchStabilizer(Lanes):
             self.seed_gyro = [np.zeros(n) for _ in range(3)]
         self._compensation_constants(propellers)
         z = np.zeros(n, dtype=dt)
-        self.ad_roll, self.ad_pitch, self.ad_yaw = z.copy(), z.copy(), z.copy()
-        self.rd_roll, self.rd_pitch, self.rd_yaw = z.copy(), z.copy(), z.copy()
-        self.actuator_thrust = z.copy()
-        self.control_thrust = z.copy()
-        self.cmd_thrust_log = z.copy()
-        zi = np.zeros(n, dtype=np.int64)
-        self.control_roll, self.control_pitch, self.control_yaw = zi.copy(), zi.copy(), zi.copy()
-        self.prev_active = np.zeros(n, dtype=bool)
         self.vbat_filtered = np.full(n, num(VBAT_LPF_START), dtype=dt)
         self.u = np.zeros((n, 4), dtype=np.float64 if prof.seed_motor_path else np.int64)
         self.m = np.zeros((n, 4), dtype=np.int64)
@@ -201,20 +169,6 @@ class BatchStabilizer(Lanes):
         self.gyro = (z.copy(), z.copy(), z.copy())
         self.error = np.zeros(n, dtype=bool)  # a lane whose scalar twin would have raised
         self.step_count = 1
-
-    def _k_pos(self, prof) -> None:
-        num = self.num
-        if num is np.float32:
-            self.k_pi = from_bits(0x40490FDB)
-            self.k_lim_vz = num(UINT16_MAX // 2) / num(1000.0)
-        else:
-            self.k_pi = math.pi
-            self.k_lim_vz = prof.vz_output_limit
-        self.k_rp_overhead = num(1.10)
-        self.k_vel_overhead = num(1.10)
-        self.k_half = num(0.5)
-        self.k_thrust_scale = num(1000.0)
-        self.k_uint16_max = num(UINT16_MAX)
 
     def _compensation_constants(self, propellers: str) -> None:
         law = self.profile.battery_law
@@ -257,181 +211,49 @@ class BatchStabilizer(Lanes):
             self.gyro = (b * s[0], b * s[1], b * s[2])
             self.seed_gyro = [-a * s[0] + gx, -a * s[1] + gy, -a * s[2] + gz]
 
-        zero = self.zero
-        all_active = bool(active.all())
-        if all_active:
-            sp_x, sp_y, sp_z, sp_yaw = xs, ys, zs, yaws
-        else:
-            sp_x, sp_y, sp_z, sp_yaw = (np.where(active, v, zero) for v in (xs, ys, zs, yaws))
-        state = {"roll": roll, "pitch": pitch, "yaw": yaw, "x": x, "y": y, "z": z}
-        self._controller(step, active, all_active, sp_x, sp_y, sp_z, sp_yaw, state, vx, vy, vz)
+        st = self.st
+        for col, v in ((ST_ROLL, roll), (ST_PITCH, pitch), (ST_YAW, yaw), (ST_X, x), (ST_Y, y), (ST_Z, z)):
+            st[:, col] = v
+        st[:, ST_VX], st[:, ST_VY], st[:, ST_VZ] = vx, vy, vz
+        # commanderGetSetpoint: absolute position and yaw, or the null setpoint (every mode off, every field
+        # 0)
+        sp = self.sp
+        sp[:, SP_X] = np.where(active, xs, self.zero)
+        sp[:, SP_Y] = np.where(active, ys, self.zero)
+        sp[:, SP_Z] = np.where(active, zs, self.zero)
+        sp[:, SP_YAW] = np.where(active, yaws, self.zero)
+        self.spm[:, :7] = np.where(active[:, None], _MODES_POSITION, _MODES_NULL)
+        g = self.gyro_lanes
+        g[:, 0], g[:, 1], g[:, 2] = self.gyro
+        controller_lanes(self.pids, self.c, self.pc, self.ci, self.pf, sp, self.spm, st, g, step)
+        bad = self.ci[:, BAD_YAW] != 0
+        if bad.any():  # the scalar twin raises here; the engine stops these lanes as model errors
+            self.error |= bad
+            self.ci[:, BAD_YAW] = 0
         if prof.seed_motor_path:
             self._control_motors_seed(step, inputs["vbat"])
         else:
             self._control_motors(vbat)
         self.step_count = step + 1
 
-    def _reinitialize(self, mask: np.ndarray, state: dict) -> None:
-        """controllerPidReinitialize (2026.08) on the lanes of mask."""
-        pos = self.pos
-        zero = self.zero
-        for a in ("x", "y", "z"):
-            self._reset(pos[a], state[a], mask)
-        for a in ("vx", "vy", "vz"):
-            self._reset(pos[a], zero, mask)
-        if self._pos_filters:
-            for pids in pos.values():
-                lpf2p_clear_lanes(pids, P.PID_LPF, mask)
-        for a in ("roll", "pitch", "yaw"):
-            self._reset(self.att[a], state[a], mask)
-            self._reset(self.rate[a], zero, mask)
-        self.ad_roll = np.where(mask, state["roll"], self.ad_roll)
-        self.ad_pitch = np.where(mask, state["pitch"], self.ad_pitch)
-
-    def _reset_2023(self, mask: np.ndarray) -> None:
-        zero = self.zero
-        for pids in (*self.att.values(), *self.rate.values(), *self.pos.values()):
-            self._reset(pids, zero, mask)
-
-    def _lanes(self, value) -> np.ndarray:  # noqa: ANN001 - an array or a scalar of the number type
-        return np.ascontiguousarray(
-            np.broadcast_to(np.asarray(value, dtype=self.dtype), self.all_lanes.shape)
-        )
-
-    def _reset(self, pids: np.ndarray, actual, mask: np.ndarray) -> None:  # noqa: ANN001
-        pid_reset_lanes(pids, self._lanes(actual), mask)
-
-    def _update(self, pids: np.ndarray, desired, measured, is_yaw: bool, update_error: bool, mask=None):  # noqa: ANN001, ANN202
-        """pid_update on the lanes of mask (all when None); is_yaw and update_error as pid.pid_update."""
-        out = np.zeros(pids.shape[0], dtype=self.dtype)
-        lanes = self.all_lanes if mask is None else mask
-        pid_lanes(pids, self._lanes(desired), self._lanes(measured), is_yaw, update_error, lanes, out)
-        return out
-
     def _lpf(self, filters: np.ndarray, samples: np.ndarray) -> np.ndarray:
         out = np.empty(filters.shape[0], dtype=self.dtype)
-        lpf2p_lanes(filters, 0, self._lanes(samples), out)
+        lpf2p_lanes(filters, 0, np.ascontiguousarray(samples, dtype=self.dtype), out)
         return out
 
-    def _cap_angle(self, angle: np.ndarray) -> np.ndarray:
-        bad = (angle > CAP_ANGLE_RANGE) | (angle < -CAP_ANGLE_RANGE)
-        if bad.any():  # the scalar twin raises here; the engine stops these lanes as model errors
-            self.error |= bad
-            angle = np.where(bad, self.zero, angle)
-        k180, k360 = self.k180, self.k360
-        while (angle > k180).any():
-            angle = np.where(angle > k180, angle - k360, angle)
-        while (angle < -k180).any():
-            angle = np.where(angle < -k180, angle + k360, angle)
-        return angle
-
-    def _controller(self, step, active, all_active, sp_x, sp_y, sp_z, sp_yaw, state, vx, vy, vz) -> None:
-        prof = self.profile
-        zero = self.zero
-        if prof.mode_change_reset:
-            changed = active != self.prev_active
-            if changed.any():
-                self._reinitialize(changed, state)
-            self.prev_active = active
-        phase_step = step - prof.phase_offset
-        attitude_tick = phase_step % ATTITUDE_DIVIDER == 0
-        if attitude_tick:
-            ad_yaw = sp_yaw if all_active else np.where(active, sp_yaw, self.ad_yaw)
-            self.ad_yaw = self._cap_angle(ad_yaw)
-        if phase_step % POSITION_DIVIDER == 0:
-            self.actuator_thrust = self._position(active, all_active, sp_x, sp_y, sp_z, state, vx, vy, vz)
-        if attitude_tick:
-            if not all_active:
-                self.actuator_thrust = np.where(active, self.actuator_thrust, zero)
-                self.ad_roll = np.where(active, self.ad_roll, zero)
-                self.ad_pitch = np.where(active, self.ad_pitch, zero)
-            self._attitude(state)
-            self.control_roll, self.control_pitch, yaw_out = self._rates_out()
-            self.control_yaw = -yaw_out
-            self.cmd_thrust_log = self.control_thrust
-        self.control_thrust = self.actuator_thrust
-        if prof.resets != "none":
-            off = self.control_thrust == zero
-            if off.any():
-                self.control_roll = np.where(off, 0, self.control_roll)
-                self.control_pitch = np.where(off, 0, self.control_pitch)
-                self.control_yaw = np.where(off, 0, self.control_yaw)
-                self.cmd_thrust_log = np.where(off, zero, self.cmd_thrust_log)
-                if prof.resets == "2026.08":
-                    self._reinitialize(off, state)
-                else:
-                    self._reset_2023(off)
-                self.ad_yaw = np.where(off, state["yaw"], self.ad_yaw)
-
-    def _sin_cos(self, yaw_deg: np.ndarray):
-        psi = (yaw_deg * self.k_pi) / self.k180
-        lm = vlibm()
-        if self.profile.glibc:
-            return lm.sinf(psi), lm.cosf(psi)
-        return lm.sin(psi), lm.cos(psi)
-
-    def _position(self, active, all_active, sp_x, sp_y, sp_z, state, vx, vy, vz):
-        """positionController + velocityController; writes ad_roll/ad_pitch, returns the thrust."""
-        pos = self.pos
-        limit = P.OUTPUT_LIMIT
-        pos["x"][:, limit] = self.x_vel_max * self.k_vel_overhead
-        pos["y"][:, limit] = self.y_vel_max * self.k_vel_overhead
-        z_max = np.where(self.z_vel_max > self.k_half, self.z_vel_max, self.k_half)
-        pos["z"][:, limit] = z_max * self.k_vel_overhead
-        s, c = self._sin_cos(state["yaw"])
-        x, y = state["x"], state["y"]
-        setp_body_x = (sp_x * c) + (sp_y * s)
-        setp_body_y = (sp_y * c) - (sp_x * s)
-        state_body_x = (x * c) + (y * s)
-        state_body_y = (y * c) - (x * s)
-        mask = None if all_active else active
-        vsx = self._update(pos["x"], setp_body_x, state_body_x, False, True, mask)
-        vsy = self._update(pos["y"], setp_body_y, state_body_y, False, True, mask)
-        vsz = self._update(pos["z"], sp_z, state["z"], False, True, mask)
-        if not all_active:
-            # modes off: the (zero) velocity setpoint, rotated into the body frame as the firmware does
-            zero = self.zero
-            vsx = np.where(active, vsx, (zero * c) + (zero * s))
-            vsy = np.where(active, vsy, (zero * c) - (zero * s))
-            vsz = np.where(active, vsz, zero)
-        pos["vx"][:, limit] = self.p_limit * self.k_rp_overhead
-        pos["vy"][:, limit] = self.r_limit * self.k_rp_overhead
-        pos["vz"][:, limit] = self.k_lim_vz
-        state_body_vx = (vx * c) + (vy * s)
-        state_body_vy = (vy * c) - (vx * s)
-        pitch = -self._update(pos["vx"], vsx, state_body_vx, False, True)
-        roll = -self._update(pos["vy"], vsy, state_body_vy, False, True)
-        self.ad_roll = constrain(roll, -self.r_limit, self.r_limit)
-        self.ad_pitch = constrain(pitch, -self.p_limit, self.p_limit)
-        thrust_raw = self._update(pos["vz"], vsz, vz, False, True)
-        thrust = (thrust_raw * self.k_thrust_scale) + self.thrust_base
-        thrust = np.where(thrust < self.thrust_min, self.thrust_min, thrust)
-        return constrain(thrust, self.zero, self.k_uint16_max)
-
-    def _attitude(self, state) -> None:
-        att = self.att
-        self.rd_roll = self._update(att["roll"], self.ad_roll, state["roll"], False, True)
-        self.rd_pitch = self._update(att["pitch"], self.ad_pitch, state["pitch"], False, True)
-        if self.profile.d_on_measurement:
-            self.rd_yaw = self._update(att["yaw"], self.ad_yaw, state["yaw"], True, True)
-        else:
-            # 2023.11: the wrapped error is set from outside (pidSetError); desired stays 0
-            pids = att["yaw"]
-            e = self.ad_yaw - state["yaw"]
-            pids[:, P.ERROR] = np.where(
-                e > self.k180, e - self.k360, np.where(e < -self.k180, e + self.k360, e)
-            )
-            self.rd_yaw = self._update(pids, pids[:, P.DESIRED], state["yaw"], False, False)
-
-    def _rates_out(self):
-        rate = self.rate
-        gyro_x, gyro_y, gyro_z = self.gyro
-        r = self._update(rate["roll"], self.rd_roll, gyro_x, False, True)
-        p = self._update(rate["pitch"], self.rd_pitch, -gyro_y, False, True)
-        y = self._update(rate["yaw"], self.rd_yaw, gyro_z, False, True)
-        if self.profile.cast_floor:
-            return saturate_int16_floor(r), saturate_int16_floor(p), -saturate_int16_floor(-y)
-        return saturate_int16(r), saturate_int16(p), saturate_int16(y)
+    # the controller's values as the scalar Stabilizer names them
+    ad_roll = property(lambda self: self.c[:, AD_ROLL])
+    ad_pitch = property(lambda self: self.c[:, AD_PITCH])
+    ad_yaw = property(lambda self: self.c[:, AD_YAW])
+    rd_roll = property(lambda self: self.c[:, RD_ROLL])
+    rd_pitch = property(lambda self: self.c[:, RD_PITCH])
+    rd_yaw = property(lambda self: self.c[:, RD_YAW])
+    actuator_thrust = property(lambda self: self.c[:, ACTUATOR_THRUST])
+    cmd_thrust_log = property(lambda self: self.c[:, CMD_THRUST_LOG])
+    control_thrust = property(lambda self: self.c[:, CONTROL_THRUST])
+    control_roll = property(lambda self: self.ci[:, CONTROL_ROLL])
+    control_pitch = property(lambda self: self.ci[:, CONTROL_PITCH])
+    control_yaw = property(lambda self: self.ci[:, CONTROL_YAW])
 
     # ------------------------------------------------------------------ motors
     def _control_motors(self, vbat: np.ndarray) -> None:

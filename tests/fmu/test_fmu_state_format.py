@@ -49,13 +49,24 @@ def test_round_trip_keeps_every_bit_and_type():
 
 def test_float_arrays_round_trip_bit_for_bit_and_bad_ones_are_refused():
     nan32 = np.array([0x7FC0_1234], dtype=np.uint32).view(np.float32)[0]
-    a32 = np.array([0.1, -0.0, 1e-45, np.inf, nan32], dtype=np.float32)
+    a32 = np.array([[0.1, -0.0, 1e-45], [np.inf, nan32, 2.0]], dtype=np.float32)
     a64 = np.array([0.1, -0.0, 5e-324, -np.inf], dtype=np.float64)
-    back = fmi_glue.decode_state(fmi_glue.encode_state({"a": a32, "b": a64}, "X"), "X", {})
-    assert back["a"].dtype == np.float32 and back["a"].tobytes() == a32.tobytes()
+    ai = np.array([-(2**63), 0, 2**63 - 1], dtype=np.int64)
+    back = fmi_glue.decode_state(fmi_glue.encode_state({"a": a32, "b": a64, "i": ai}, "X"), "X", {})
+    assert (
+        back["a"].dtype == np.float32 and back["a"].shape == (2, 3) and back["a"].tobytes() == a32.tobytes()
+    )
     assert back["b"].dtype == np.float64 and back["b"].tobytes() == a64.tobytes()
-    back["a"][0] = 1.0  # restored arrays are the model's working state: writable
-    for bad in ({"a32": [2**32]}, {"a32": ["x"]}, {"a64": [1.5]}):
+    assert back["i"].dtype == np.int64 and back["i"].tolist() == ai.tolist()
+    back["a"][0, 0] = 1.0  # restored arrays are the model's working state: writable
+    for bad in (
+        {"a32": [2**32], "shape": [1]},
+        {"a32": ["x"], "shape": [1]},
+        {"a64": [1.5], "shape": [1]},
+        {"ai": [2**63], "shape": [1]},
+        {"ai": [1, 2], "shape": [3]},
+        {"ai": [1], "shape": [-1]},
+    ):
         blob = json.dumps({"format": _TAG, "fmu": "X", "version": 2, "state": bad}).encode()
         with pytest.raises(ValueError, match="array in the state"):
             fmi_glue.decode_state(blob, "X", {})

@@ -226,10 +226,10 @@ def test_rpyt_alt_hold_resets_the_position_pids_once(release: str) -> None:
     _send(stab, generic.velocity_world(0.0, 0.0, 0.3, 0.0))  # wind the vz integrator up first
     for _ in range(50):
         stab.tick()
-    assert stab._controller.position.pid_vz[INTEG] != 0
+    assert stab._controller.pid("pid_vz")[INTEG] != 0
     cmd.rpyt_decoder.alt_hold = True
     _send(stab, cmd.rpyt(0.0, 0.0, 0.0, 32767 + 3277))
     _run_to_position_tick(stab)
     vz = (32767 + 3277 - 32767) / 32767
-    assert stab._controller.position.pid_vz[INTEG] == pytest.approx(vz * DT, rel=1e-5)
+    assert stab._controller.pid("pid_vz")[INTEG] == pytest.approx(vz * DT, rel=1e-5)
     assert not cmd.rpyt_decoder.position_reset_requested

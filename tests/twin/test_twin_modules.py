@@ -150,7 +150,7 @@ def test_int16_saturation_truncates_and_never_gives_minus_32768(value: float, ex
     ("angle", "expected"), [(540.0, 180.0), (-540.0, -180.0), (190.0, -170.0), (180.0, 180.0)]
 )
 def test_cap_angle_wraps_by_whole_turns(angle: float, expected: float) -> None:
-    assert cap_angle(F(angle), F(180.0), F(360.0)) == F(expected)
+    assert cap_angle(F(angle), F(180.0), F(360.0)) == (F(expected), True)
 
 
 # ------------------------------------------------------------------ power_distribution_quadrotor.c
@@ -263,8 +263,7 @@ def test_other_propeller_sets_use_their_own_coefficients() -> None:
 
 
 def test_cap_angle_refuses_an_angle_it_could_never_wrap() -> None:
-    with pytest.raises(ValueError, match="too large"):
-        cap_angle(F(1e12), F(180.0), F(360.0))
+    assert cap_angle(F(1e12), F(180.0), F(360.0)) == (F(0.0), False)  # the caller reports it
 
 
 @pytest.mark.parametrize(("release", "resets"), [("2023.11", True), ("2026.08", False)])
@@ -285,7 +284,7 @@ def test_roll_and_pitch_in_rate_mode_reset_their_attitude_pid_only_in_2023_11(re
     state.attitude.roll, state.attitude.pitch = F(5.0), F(-3.0)  # an attitude error on both axes
     for step in range(1, 21):
         ctl.controller_pid(control, setpoint, sensors, state, step)
-    roll_pid, pitch_pid = ctl.attitude.pid_roll, ctl.attitude.pid_pitch
+    roll_pid, pitch_pid = ctl.pid("pid_roll"), ctl.pid("pid_pitch")
     if resets:
         assert (roll_pid[P.INTEG], roll_pid[P.ERROR], pitch_pid[P.INTEG], pitch_pid[P.ERROR]) == (zero,) * 4
     else:

@@ -141,10 +141,10 @@ def test_no_zero_thrust_reset() -> None:
             twin.tick()
     assert firmware.cmd_roll == 0 and firmware.m1 == 0
     assert seed.cmd_thrust == 0.0 and seed.cmd_roll != 0
-    assert seed._controller.attitude.pid_roll_rate[P.INTEG] != 0.0
+    assert seed._controller.pid("pid_roll_rate")[P.INTEG] != 0.0
 
 
 def test_yaw_rate_ki_is_the_papers_16_67() -> None:
     twin = Stabilizer("seed-simulink")
-    assert twin._controller.attitude.pid_yaw_rate[P.KI] == 16.67
-    assert Stabilizer("2026.08")._controller.attitude.pid_yaw_rate[P.KI] == pytest.approx(16.7, rel=1e-7)
+    assert twin._controller.pid("pid_yaw_rate")[P.KI] == 16.67
+    assert Stabilizer("2026.08")._controller.pid("pid_yaw_rate")[P.KI] == pytest.approx(16.7, rel=1e-7)
