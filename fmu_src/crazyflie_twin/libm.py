@@ -43,6 +43,11 @@ tanf = _float_function("tanf")
 sinf = _float_function("sinf")
 cosf = _float_function("cosf")
 cbrtf = _float_function("cbrtf")
+# Brescianini's attitude error angle; atan2f for Mellinger's yaw from a setpoint quaternion (quat2rpy).
+acosf = _float_function("acosf")
+atan2f = _libm.atan2f
+atan2f.restype = ctypes.c_float
+atan2f.argtypes = [ctypes.c_float, ctypes.c_float]
 
 
 def bits(x: float) -> int:
