@@ -1,13 +1,17 @@
 """The Mellinger and Brescianini controllers (crazyflie_twin.controller_mellinger, controller_brescianini)
-compiled with numba from their own kernels.
+compiled with numba from their own kernels, and loops that run either over N lanes.
 
 Each kernel is compiled with the kernels it calls bound to their compiled versions under the same global
 names (harness.batch.compiled.compile_kernel), leaves first, so a compiled controller runs the scalar twin's
-operations in the same order on the same float32 values.
+operations in the same order on the same float32 values. A lane loop takes one row per lane of every array
+the kernel takes: state (N, K), gains (N, G) (so each lane can fly its own gains), control_t (N, 9),
+setpoint (N, 20), modes (N, 7), state estimate (N, 13) and sensors (N, 6), and calls the compiled kernel on
+each row in place, all lanes at the same stabilizer step.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 from crazyflie_twin import controller_brescianini, controller_mellinger, float_kernels, math3d_kernels
@@ -45,10 +49,46 @@ _ORDER = (
     (controller_brescianini, "controller_brescianini"),
 )
 
+CONTROLLERS = ("mellinger", "brescianini")
+
 
 def compile_controller_kernels() -> dict[str, Callable]:
-    """Every controller kernel compiled (lazily: numba compiles each at its first call), by name."""
+    """Every controller kernel compiled (lazily: numba compiles each at its first call, then keeps it for
+    the process), by name."""
+    return dict(_compiled_kernels())
+
+
+@functools.cache
+def _compiled_kernels() -> dict[str, Callable]:
     compiled: dict[str, Callable] = {}
     for module, name in _ORDER:
         compiled[name] = compile_kernel(getattr(module, name), dict(compiled))
     return compiled
+
+
+# the kernels the lane loops call, by the global names compile_kernel rebinds to the compiled versions
+_mellinger = controller_mellinger.controller_mellinger
+_brescianini = controller_brescianini.controller_brescianini
+
+
+def mellinger_lanes(release, s, g, control, sp, modes, st, sens, step):  # noqa: ANN001, ANN201 - a kernel
+    """controller_mellinger on every lane (row) at stabilizer step `step`, in place."""
+    for i in range(s.shape[0]):
+        _mellinger(release, s[i], g[i], control[i], sp[i], modes[i], st[i], sens[i], step)
+
+
+def brescianini_lanes(release, s, g, control, sp, modes, st, sens, step):  # noqa: ANN001, ANN201 - a kernel
+    """controller_brescianini on every lane (row) at stabilizer step `step`, in place."""
+    for i in range(s.shape[0]):
+        _brescianini(release, s[i], g[i], control[i], sp[i], modes[i], st[i], sens[i], step)
+
+
+@functools.cache
+def lane_loops() -> dict[str, Callable]:
+    """The compiled lane loops by controller name ("mellinger", "brescianini"), made once per process
+    (numba compiles each at its first call, a few seconds)."""
+    kernels = compile_controller_kernels()
+    return {
+        "mellinger": compile_kernel(mellinger_lanes, {"_mellinger": kernels["controller_mellinger"]}),
+        "brescianini": compile_kernel(brescianini_lanes, {"_brescianini": kernels["controller_brescianini"]}),
+    }
