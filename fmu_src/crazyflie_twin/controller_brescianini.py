@@ -12,8 +12,8 @@ Every tick: the body rates from the gyro; at 100 Hz (`stabilizerStep % 10 == 0`)
 accelerations (position and velocity errors through tau/zeta, clamped to +-coll_max), the collective thrust
 (with the fairness reduction when it exceeds coll_max), the reduced and the full attitude errors, their mix,
 the desired body rates with the rotation heuristic and the rate limits. Then the rate loop (torques =
-inertia * rate error / tau), or zeros when z is modeDisable. The two releases differ only in the yaw branch of
-the rotation heuristic: 2023.11 limits it to omega_rp_max, 2026.08 to omega_yaw_max.
+inertia * rate error / tau), or zeros when z is modeDisable. Besides CF_MASS, the releases differ only in
+the yaw branch of the rotation heuristic: 2023.11 limits it to omega_rp_max, 2026.08 to omega_yaw_max.
 """
 
 from __future__ import annotations

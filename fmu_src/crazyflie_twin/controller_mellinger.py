@@ -3,8 +3,8 @@
 The C struct `controllerMellinger_t` holds both the gains and the controller's memory; here the memory is a
 float32 state array (`make_state`, indices `S_*`) and the gains a float32 gains array (`default_gains`,
 indices `G_*`, firmware parameter names in `PARAMETERS`), so a batch can hold one row of each per lane.
-The kernel runs as plain Python and compiles with numba unchanged (crazyflie_twin.float_kernels explains the
-rules; docs/FIRMWARE.md §19).
+The kernel runs as plain Python and compiles with numba unchanged (docs/FIRMWARE.md §19 has the arithmetic
+rules and the releases' differences).
 
 What the releases' files do, in order, on an attitude tick (`stabilizerStep % 2 == 0`, 500 Hz; on other ticks
 only `controlMode` is written and control_t keeps its values):

@@ -3,7 +3,7 @@
 A vector is a tuple (x, y, z) of np.float32, a quaternion a tuple (x, y, z, w) (the header's field order).
 Every function does the header's operations in its order: sums left to right, `vdiv(v, s)` as a multiply
 by `1.0f / s`, `vnormalize` as `vdiv(v, sqrtf(vdot(v, v)))`, no fused multiply-add. They run as plain Python
-(numpy float32 scalars) and compile with numba unchanged (crazyflie_twin.float_kernels explains the rules).
+(numpy float32 scalars) and compile with numba unchanged (docs/FIRMWARE.md §19.2 has the arithmetic rules).
 """
 
 from __future__ import annotations

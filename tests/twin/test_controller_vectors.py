@@ -90,7 +90,8 @@ def test_compiled_kernels_are_float32_throughout(compiled, inputs) -> None:
             text = buf.getvalue()
             assert "float64" not in text, name
             typed += 1
-    assert typed >= len(compiled) - 3  # every kernel the controllers call was compiled (a few stay unused)
+    assert all(fn.signatures for fn in compiled.values())  # numba typed every kernel the two call
+    assert typed >= len(compiled)
 
 
 # -- the float helpers: edge cases, both engines -------------------------------------------------------------
