@@ -160,10 +160,8 @@ def mismatches(expected: dict[str, np.ndarray], got: dict[str, np.ndarray]) -> l
         if name == "tick":
             continue
         have = got[name]
-        if name in INT_COLUMNS:
+        if name in INT_COLUMNS:  # int16 / enum values, held exactly in the float32 control array
             bad = np.flatnonzero(have.astype(np.float64) != want)
-            if bad.size == 0 and not np.array_equal(have, np.trunc(have)):
-                bad = np.flatnonzero(have != np.trunc(have))
         else:
             bad = np.flatnonzero(have.view(np.uint32) != want.view(np.uint32))
         if bad.size:
