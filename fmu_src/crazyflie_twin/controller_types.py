@@ -10,6 +10,7 @@ The out-of-tree slot exists only with CONFIG_CONTROLLER_OOT, which the stock bui
 
 from __future__ import annotations
 
+import operator
 from typing import NamedTuple
 
 
@@ -71,8 +72,9 @@ def resolve(release: str, number: int) -> int:
     Raises ControllerChoiceError for a controller the twin does not implement (INDI, Lee) and for a number
     the release does not have (the firmware would ignore it and keep its controller)."""
     table = controller_table(release)
-    if isinstance(number, bool) or not isinstance(number, int):
+    if isinstance(number, bool) or not hasattr(number, "__index__"):
         raise ControllerChoiceError(f"stabilizer.controller must be an integer, not {number!r}")
+    number = operator.index(number)  # numpy integers too
     if number < 0 or number >= len(table):
         raise ControllerChoiceError(
             f"stabilizer.controller = {number} is not a controller of firmware {release} (numbers 0 to "
@@ -91,7 +93,7 @@ def resolve(release: str, number: int) -> int:
 def number_of(release: str, choice: str | int) -> int:
     """The resolved number for a number or a name ("mellinger", "Brescianini", "auto", "2"), checked as
     resolve() checks it."""
-    if isinstance(choice, int):
+    if not isinstance(choice, str):
         return resolve(release, choice)
     text = str(choice).strip()
     if text.isdigit():

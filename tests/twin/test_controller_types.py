@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from crazyflie_twin.controller_types import (
     ControllerChoiceError,
@@ -57,8 +58,10 @@ def test_names_and_bad_input() -> None:
         number_of("2026.08", "lee")
     with pytest.raises(ControllerChoiceError, match="unknown controller 'geometric'"):
         number_of("2026.08", "geometric")
-    with pytest.raises(ControllerChoiceError, match="must be an integer"):
-        resolve("2026.08", True)
+    assert resolve("2026.08", np.int64(2)) == 2 and number_of("2023.11", np.uint8(4)) == 4
+    for bad in (True, 2.0, None):
+        with pytest.raises(ControllerChoiceError, match="must be an integer"):
+            resolve("2026.08", bad)
     with pytest.raises(ControllerChoiceError, match="known releases"):
         controller_table("2024.2")
     assert issubclass(ControllerChoiceError, ValueError)
