@@ -9,6 +9,7 @@ from controller_vectors import read_inputs
 from crazyflie_twin import controller_arrays as ca
 from crazyflie_twin import controller_brescianini as cb
 from crazyflie_twin import controller_mellinger as cm
+from crazyflie_twin import float_kernels, math3d_kernels
 
 from harness.batch import controllers as bc
 
@@ -96,3 +97,16 @@ def test_no_fma_in_the_compiled_controllers() -> None:
         asm = "\n".join(loops[name].inspect_asm().values())
         assert "vfmadd" not in asm and "vfmsub" not in asm and "vfnmadd" not in asm, name
         assert "cvttss2si" in asm or name == "brescianini"  # the int16 conversion is compiled code
+
+
+def test_the_compiled_kernels_are_the_twins_own_code() -> None:
+    """Written once: every compiled kernel runs the code object of the twin module's function, not a copy."""
+    modules = (cm, cb, float_kernels, math3d_kernels)
+    for name, dispatcher in bc.compile_controller_kernels().items():
+        owners = [
+            m
+            for m in modules
+            if hasattr(m, name) and getattr(m, name).__code__ is dispatcher.py_func.__code__
+        ]
+        assert owners, name
+    assert bc.lane_loops()["mellinger"].py_func.__code__ is bc.mellinger_lanes.__code__
