@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 from .ground import touchdown
+from .rigid_body import normalised, quat_exp_rate, quat_mul
 from .rotors import ROTORS
 from .rotors import body_wrench as _wrench
 from .rotors import lag_stages as _lag_stages
@@ -143,6 +144,87 @@ def rk4_substep(body, motors, y, s1, s2, s3, dt, lag, on_ground, has_ground):  #
         pz, vx, vy, vz, wp, wq, wr, qw, qx, qy, qz = touchdown(qw, qx, qy, qz)
         return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, n1, n2, n3, n4), True
     return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, n1, n2, n3, n4), False
+
+
+# ------------------------------------------------------------------------------- the seed's attitude update
+def seed_stage(body, motors, sv, age, q0, sp, sq, sr, s1, s2, s3, s4, lag):  # noqa: ANN001, ANN201, PLR0913
+    """(ax, ay, az, ṗ, q̇, ṙ, rotor accelerations) at one RK4 stage of the seed path: the thrust direction is
+    q0 advanced by the stage's own rate over `age`, the time since the substep started."""
+    f0, tx0, ty0, tz0, b1, b2, b3, b4, kt, kq, akt, weight, inv_tau, jr = motors
+    if lag:
+        q1, q2, q3, q4 = s1 * s1, s2 * s2, s3 * s3, s4 * s4
+        f, tx, ty, tz = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
+        d1, d2, d3, d4 = (
+            (b1 * sv - s1) * inv_tau, (b2 * sv - s2) * inv_tau,
+            (b3 * sv - s3) * inv_tau, (b4 * sv - s4) * inv_tau,
+        )  # fmt: skip
+    else:
+        s2v = sv * sv
+        f, tx, ty, tz = f0 * s2v, tx0 * s2v, ty0 * s2v, tz0 * s2v
+        d1 = d2 = d3 = d4 = 0.0
+    qw, qx, qy, qz = quat_mul(q0, quat_exp_rate(sp, sq, sr, age))
+    ax, ay, az, _, _, _, _, dp, dq, dr = rates(body, f, tx, ty, tz, qw, qx, qy, qz, sp, sq, sr)
+    return ax, ay, az, dp, dq, dr, d1, d2, d3, d4
+
+
+def seed_substep(body, motors, y, va, vb, vd, dt, lag, on_ground, has_ground):  # noqa: ANN001, ANN201, PLR0913
+    """One substep of docs/SEED_MODEL.md §7.6: ω, v, p by RK4; q_k = q_{k-1} ⊗ exp(ω(end)·dt) once.
+
+    va, vb, vd: V/V_nominal at the substep's start, middle and end. Returns (y, on_ground) as rk4_substep:
+    on the floor with thrust <= m·g the body is held and only the rotors advance (one Euler step)."""
+    f0, tx0, ty0, tz0, b1, b2, b3, b4, kt, kq, akt, weight, inv_tau, jr = motors
+    px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4 = y
+    h2, h6 = 0.5 * dt, dt / 6.0
+    if on_ground:
+        if lag:
+            q1, q2, q3, q4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
+            f = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)[0]
+        else:
+            f = f0 * va * va
+        if f <= weight:
+            if lag:
+                o1 += dt * (b1 * va - o1) * inv_tau
+                o2 += dt * (b2 * va - o2) * inv_tau
+                o3 += dt * (b3 * va - o3) * inv_tau
+                o4 += dt * (b4 * va - o4) * inv_tau
+            return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4), True
+    q = (qw, qx, qy, qz)
+    a1x, a1y, a1z, r1p, r1q, r1r, e1, e2, e3, e4 = seed_stage(
+        body, motors, va, 0.0, q, wp, wq, wr, o1, o2, o3, o4, lag
+    )
+    a2x, a2y, a2z, r2p, r2q, r2r, f1, f2, f3, f4 = seed_stage(
+        body, motors, vb, h2, q, wp + h2 * r1p, wq + h2 * r1q, wr + h2 * r1r,
+        o1 + h2 * e1, o2 + h2 * e2, o3 + h2 * e3, o4 + h2 * e4, lag,
+    )  # fmt: skip
+    a3x, a3y, a3z, r3p, r3q, r3r, g1, g2, g3, g4 = seed_stage(
+        body, motors, vb, h2, q, wp + h2 * r2p, wq + h2 * r2q, wr + h2 * r2r,
+        o1 + h2 * f1, o2 + h2 * f2, o3 + h2 * f3, o4 + h2 * f4, lag,
+    )  # fmt: skip
+    a4x, a4y, a4z, r4p, r4q, r4r, k1, k2, k3, k4 = seed_stage(
+        body, motors, vd, dt, q, wp + dt * r3p, wq + dt * r3q, wr + dt * r3r,
+        o1 + dt * g1, o2 + dt * g2, o3 + dt * g3, o4 + dt * g4, lag,
+    )  # fmt: skip
+    # p, v, ω, rotors: the classical RK4 combination, ṗ = v at the four stages, summed as the reference
+    # results were (dt*v + dt*h6*(a1 + a2 + a3) rounds differently)
+    px += h6 * (vx + 2.0 * ((vx + h2 * a1x) + (vx + h2 * a2x)) + (vx + dt * a3x))
+    py += h6 * (vy + 2.0 * ((vy + h2 * a1y) + (vy + h2 * a2y)) + (vy + dt * a3y))
+    pz += h6 * (vz + 2.0 * ((vz + h2 * a1z) + (vz + h2 * a2z)) + (vz + dt * a3z))
+    vx += h6 * (a1x + 2.0 * (a2x + a3x) + a4x)
+    vy += h6 * (a1y + 2.0 * (a2y + a3y) + a4y)
+    vz += h6 * (a1z + 2.0 * (a2z + a3z) + a4z)
+    wp += h6 * (r1p + 2.0 * (r2p + r3p) + r4p)
+    wq += h6 * (r1q + 2.0 * (r2q + r3q) + r4q)
+    wr += h6 * (r1r + 2.0 * (r2r + r3r) + r4r)
+    if lag:
+        o1 += h6 * (e1 + 2.0 * (f1 + g1) + k1)
+        o2 += h6 * (e2 + 2.0 * (f2 + g2) + k2)
+        o3 += h6 * (e3 + 2.0 * (f3 + g3) + k3)
+        o4 += h6 * (e4 + 2.0 * (f4 + g4) + k4)
+    qw, qx, qy, qz = normalised(*quat_mul(q, quat_exp_rate(wp, wq, wr, dt)))
+    if has_ground and pz < 0.0:
+        pz, vx, vy, vz, wp, wq, wr, qw, qx, qy, qz = touchdown(qw, qx, qy, qz)
+        return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4), True
+    return (px, py, pz, vx, vy, vz, qw, qx, qy, qz, wp, wq, wr, o1, o2, o3, o4), False
 
 
 # ---------------------------------------------------------------------------------------- the plant effects

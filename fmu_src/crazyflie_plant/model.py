@@ -22,14 +22,15 @@ from __future__ import annotations
 import math
 from functools import partial
 
-from . import ground, kernels
+from . import kernels
 from .battery import Battery, make_battery
 from .params import PlantParams, effects_on, params_for_preset, validate
-from .rigid_body import normalised, quat_exp_rate, quat_from_yaw, quat_mul, quat_to_euler
+from .rigid_body import quat_from_yaw, quat_to_euler
 from .rotors import PWM_MAX, RPM_TO_RAD_S
 from .rotors import body_wrench as _wrench
 
 _rk4_substep = kernels.rk4_substep
+_seed_substep = kernels.seed_substep
 
 OUTPUT_NAMES = (
     "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "roll", "pitch", "yaw",
@@ -219,95 +220,25 @@ class Plant:
 
         Within a substep the thrust direction uses q_{k-1} advanced by the stage's own rate over the time
         since the substep start, as the seed's Memory-block update does at the solver's minor steps.
-        The seed runs at 1 ms, the default dt_max.
+        The seed runs at 1 ms, the default dt_max. The substep is kernels.seed_substep, the source the
+        batched engine compiles for its lanes.
         """
-        rates = self._rates
-        volt = self._volt
-        inv_vn, kt, kq, akt, weight, inv_tau, _ = self._step_constants
-        lag = self._lag
-        f0, tx0, ty0, tz0 = self._wrench0
-        b1, b2, b3, b4 = self._base
-        px, py, pz, vx, vy, vz = self._px, self._py, self._pz, self._vx, self._vy, self._vz
-        wp, wq, wr = self._wp, self._wq, self._wr
-        o1, o2, o3, o4 = self._o1, self._o2, self._o3, self._o4
-        q = (self._qw, self._qx, self._qy, self._qz)
-        on_ground, has_ground = self._on_ground, self.params.ground
-        power = self._shaft_power()
-        h2, h6 = 0.5 * dt, dt / 6.0
-
-        def stage(sv, age, sp, sq, sr, s1, s2, s3, s4):
-            """(ax, ay, az, ṗ, q̇, ṙ, rotor accelerations) at one RK4 stage."""
-            if lag:
-                q1, q2, q3, q4 = s1 * s1, s2 * s2, s3 * s3, s4 * s4
-                f, tx, ty, tz = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)
-                d1, d2, d3, d4 = (
-                    (b1 * sv - s1) * inv_tau, (b2 * sv - s2) * inv_tau,
-                    (b3 * sv - s3) * inv_tau, (b4 * sv - s4) * inv_tau,
-                )  # fmt: skip
-            else:
-                s2v = sv * sv
-                f, tx, ty, tz = f0 * s2v, tx0 * s2v, ty0 * s2v, tz0 * s2v
-                d1 = d2 = d3 = d4 = 0.0
-            qw, qx, qy, qz = quat_mul(q, quat_exp_rate(sp, sq, sr, age))
-            ax, ay, az, _, _, _, _, dp, dq, dr = rates(f, tx, ty, tz, qw, qx, qy, qz, sp, sq, sr)
-            return ax, ay, az, dp, dq, dr, d1, d2, d3, d4
-
+        volt, inv_vn, power = self._volt, self._step_constants[0], self._shaft_power()
+        body, motors, lag, has_ground = self._body, self._motors, self._lag, self.params.ground
+        y = (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
+             self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,
+             self._o1, self._o2, self._o3, self._o4)  # fmt: skip
+        on_ground = self._on_ground
+        h2 = 0.5 * dt
         for k in range(n):
             tk = t + k * dt
             va = volt(tk, power) * inv_vn
-            if on_ground:
-                if lag:
-                    q1, q2, q3, q4 = o1 * o1, o2 * o2, o3 * o3, o4 * o4
-                    f = _wrench(q1, q2, q3, q4, q1, q2, q3, q4, kt, akt, kq)[0]
-                else:
-                    f = f0 * va * va
-                if f <= weight:
-                    if lag:
-                        o1 += dt * (b1 * va - o1) * inv_tau
-                        o2 += dt * (b2 * va - o2) * inv_tau
-                        o3 += dt * (b3 * va - o3) * inv_tau
-                        o4 += dt * (b4 * va - o4) * inv_tau
-                    continue
-                on_ground = False
             vb = volt(tk + h2, power) * inv_vn
             vd = volt(tk + dt, power) * inv_vn
-            a1x, a1y, a1z, r1p, r1q, r1r, e1, e2, e3, e4 = stage(va, 0.0, wp, wq, wr, o1, o2, o3, o4)
-            a2x, a2y, a2z, r2p, r2q, r2r, f1, f2, f3, f4 = stage(
-                vb, h2, wp + h2 * r1p, wq + h2 * r1q, wr + h2 * r1r,
-                o1 + h2 * e1, o2 + h2 * e2, o3 + h2 * e3, o4 + h2 * e4,
-            )  # fmt: skip
-            a3x, a3y, a3z, r3p, r3q, r3r, g1, g2, g3, g4 = stage(
-                vb, h2, wp + h2 * r2p, wq + h2 * r2q, wr + h2 * r2r,
-                o1 + h2 * f1, o2 + h2 * f2, o3 + h2 * f3, o4 + h2 * f4,
-            )  # fmt: skip
-            a4x, a4y, a4z, r4p, r4q, r4r, k1, k2, k3, k4 = stage(
-                vd, dt, wp + dt * r3p, wq + dt * r3q, wr + dt * r3r,
-                o1 + dt * g1, o2 + dt * g2, o3 + dt * g3, o4 + dt * g4,
-            )  # fmt: skip
-            # p, v, ω, rotors: the classical RK4 combination, ṗ = v at the four stages, summed as the
-            # reference results were (dt*v + dt*h6*(a1 + a2 + a3) rounds differently)
-            px += h6 * (vx + 2.0 * ((vx + h2 * a1x) + (vx + h2 * a2x)) + (vx + dt * a3x))
-            py += h6 * (vy + 2.0 * ((vy + h2 * a1y) + (vy + h2 * a2y)) + (vy + dt * a3y))
-            pz += h6 * (vz + 2.0 * ((vz + h2 * a1z) + (vz + h2 * a2z)) + (vz + dt * a3z))
-            vx += h6 * (a1x + 2.0 * (a2x + a3x) + a4x)
-            vy += h6 * (a1y + 2.0 * (a2y + a3y) + a4y)
-            vz += h6 * (a1z + 2.0 * (a2z + a3z) + a4z)
-            wp += h6 * (r1p + 2.0 * (r2p + r3p) + r4p)
-            wq += h6 * (r1q + 2.0 * (r2q + r3q) + r4q)
-            wr += h6 * (r1r + 2.0 * (r2r + r3r) + r4r)
-            if lag:
-                o1 += h6 * (e1 + 2.0 * (f1 + g1) + k1)
-                o2 += h6 * (e2 + 2.0 * (f2 + g2) + k2)
-                o3 += h6 * (e3 + 2.0 * (f3 + g3) + k3)
-                o4 += h6 * (e4 + 2.0 * (f4 + g4) + k4)
-            q = normalised(*quat_mul(q, quat_exp_rate(wp, wq, wr, dt)))
-            if has_ground and pz < 0.0:
-                pz, vx, vy, vz, wp, wq, wr, *q = ground.touchdown(*q)
-                on_ground = True
-        self._px, self._py, self._pz, self._vx, self._vy, self._vz = px, py, pz, vx, vy, vz
-        self._wp, self._wq, self._wr = wp, wq, wr
-        self._o1, self._o2, self._o3, self._o4 = o1, o2, o3, o4
-        self._qw, self._qx, self._qy, self._qz = q
+            y, on_ground = _seed_substep(body, motors, y, va, vb, vd, dt, lag, on_ground, has_ground)
+        (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
+         self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,
+         self._o1, self._o2, self._o3, self._o4) = y  # fmt: skip
         self._on_ground = on_ground
 
     # ------------------------------------------------------------------ outputs

@@ -49,9 +49,17 @@ def _plant_kernels() -> dict[str, Callable]:
         "combine": compile_kernel(kernels.combine, {}),
         "held": compile_kernel(kernels.held, {}),
     }
+    seed = {
+        "quat_mul": compile_kernel(rigid_body.quat_mul, {}),
+        "quat_exp_rate": compile_kernel(rigid_body.quat_exp_rate, {}),
+        "normalised": compile_kernel(rigid_body.normalised, {}),
+    }
+    seed["seed_stage"] = compile_kernel(kernels.seed_stage, {**leaves, **seed})
     return {
         **leaves,
         **stage,
+        **seed,
+        "seed_substep": compile_kernel(kernels.seed_substep, {**leaves, **seed}),
         "rk4_substep": compile_kernel(kernels.rk4_substep, leaves),
         "effects_substep": compile_kernel(kernels.effects_substep, {**leaves, **stage}),
     }
@@ -84,6 +92,7 @@ _lpf2p_apply = TWIN["lpf2p_apply"]
 _lpf2p_clear = TWIN["lpf2p_clear"]
 _controller_pid = TWIN["controller_pid"]
 _rk4_substep = PLANT["rk4_substep"]
+_seed_substep = PLANT["seed_substep"]
 _effects_substep = PLANT["effects_substep"]
 _quat_to_euler = PLANT["quat_to_euler"]
 
@@ -109,6 +118,28 @@ def rk4_lanes(body, motors, y, on_ground, s, dt, lag, has_ground, euler):  # noq
         g = on_ground[i]
         for k in range(s.shape[0]):
             yt, g = _rk4_substep(bt, mt, yt, s[k, 0, i], s[k, 1, i], s[k, 2, i], dt, lag, g, has_ground)
+        for j in range(17):
+            y[j, i] = yt[j]
+        on_ground[i] = g
+        euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+
+
+@numba.njit(**_OPTIONS)
+def seed_lanes(body, motors, y, on_ground, s, dt, lag, has_ground, euler):  # noqa: ANN001, ANN201 - compiled
+    """kernels.seed_substep (the paper's seed-per-ms attitude update) on every lane, as rk4_lanes."""
+    for i in range(y.shape[1]):
+        b = body[i]
+        m = motors[i]
+        bt = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13])
+        mt = (m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13])
+        v = y[:, i]
+        yt = (
+            v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
+            v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16],
+        )  # fmt: skip
+        g = on_ground[i]
+        for k in range(s.shape[0]):
+            yt, g = _seed_substep(bt, mt, yt, s[k, 0, i], s[k, 1, i], s[k, 2, i], dt, lag, g, has_ground)
         for j in range(17):
             y[j, i] = yt[j]
         on_ground[i] = g
@@ -195,10 +226,12 @@ def controller_lanes(pids, c, pc, ci, pf, sp, spm, st, gyro, step):  # noqa: ANN
 def warm_up() -> None:
     """Compile the lane loops now (a few seconds, once per process) rather than inside the first tick."""
     n = 1
-    rk4_lanes(
-        np.ones((n, 14)), np.zeros((n, 14)), np.zeros((17, n)), np.zeros(n, dtype=bool),
-        np.ones((1, 3, n)), 0.001, False, True, np.zeros((3, n)),
-    )  # fmt: skip
+    for lanes in (rk4_lanes, seed_lanes):
+        for lag in (False, True):
+            lanes(
+                np.ones((n, 14)), np.zeros((n, 14)), np.zeros((17, n)), np.zeros(n, dtype=bool),
+                np.ones((1, 3, n)), 0.001, lag, True, np.zeros((3, n)),
+            )  # fmt: skip
     for dtype in (np.float32, np.float64):
         pids = np.zeros((n, twin_pid.PID_FIELDS), dtype=dtype)
         v = np.zeros(n, dtype=dtype)

@@ -1,12 +1,11 @@
-"""The Crazyflie plant over N lanes: crazyflie_plant.model.Plant's arithmetic on float64 arrays.
+"""The Crazyflie plant over N lanes: crazyflie_plant.model.Plant on float64 arrays.
 
-Every expression below is the scalar model's, term for term and in the same order (Python evaluates left to
-right; numpy's float64 element-wise +, -, *, / and sqrt are the same IEEE operations), so each lane is
-bit-identical to a scalar Plant with that lane's parameters. The scalar branches become masks: the floor
-(resting lanes keep their state, touchdown lanes are levelled), the motor stop at PWM 0, the rotor
-inertia. sin, cos, atan2 and asin are glibc's through harness.batch.vlibm, as math's are. Two scalar
-helpers that are plain arithmetic (rigid_body.quat_mul, model._invert3) take the arrays as they are, so that
-math stays written once.
+The substeps are the scalar model's own kernels (crazyflie_plant.kernels.rk4_substep and seed_substep, the
+paper's seed-per-ms attitude update), compiled and run per lane (harness/batch/compiled.py), so each lane
+is bit-identical to a scalar Plant with that lane's parameters. What stays here over arrays is the set-up
+and the per-call parts around the substep: the PWM to steady-state speed map and the wrench at the nominal
+voltage (set_pwm, in model.Plant.set_pwm's order), the start state and the outputs; sin and cos are glibc's
+through harness.batch.vlibm, as math's are, and model._invert3 (plain arithmetic) takes the arrays as it is.
 
 Structural settings (attitude update, motor lag on or off, battery model, floor, dt_max, and the effects'
 structure: PlantKind) are one per batch; run_batch groups lanes by them. The paper's battery models are
@@ -21,15 +20,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from crazyflie_plant import kernels
 from crazyflie_plant.battery import DOUBLE_EXP, POLY_COEFFS
 from crazyflie_plant.effects import StageStructure
 from crazyflie_plant.model import _invert3
 from crazyflie_plant.params import PlantParams, effects_on
-from crazyflie_plant.rigid_body import quat_mul  # plain arithmetic: the scalar code serves arrays as it is
 from crazyflie_plant.rotors import RPM_TO_RAD_S
 
-from harness.batch.compiled import rk4_lanes
+from harness.batch.compiled import rk4_lanes, seed_lanes
 from harness.batch.lanes import Lanes, column
 from harness.batch.vlibm import vlibm
 
@@ -93,12 +90,6 @@ def _voltage_fn(battery: str):
     raise ValueError(f"the batch plant has no battery model {battery!r}")
 
 
-def _wrench(w1, w2, w3, w4, k_t, k_q, arm_kt):
-    """rotors.body_wrench; arm_kt = arm * k_t, the product its `arm * k_t * (...)` forms first."""
-    sq = (w1 * w1, w2 * w2, w3 * w3, w4 * w4)
-    return k_t * _total(sq), arm_kt * _roll_mix(sq), arm_kt * _pitch_mix(sq), k_q * _yaw_reaction(sq)
-
-
 # The four sums of the quad-X rotor layout (rotors.py), left to right as the scalar model adds.
 def _total(t: tuple):
     return t[0] + t[1] + t[2] + t[3]
@@ -110,24 +101,6 @@ def _roll_mix(t: tuple):
 
 def _pitch_mix(t: tuple):
     return -t[0] + t[1] + t[2] - t[3]
-
-
-def _advance(y: tuple, h: float, rate: tuple) -> tuple:
-    """An RK4 stage's argument, y + h·k, component by component."""
-    return tuple(a + h * b for a, b in zip(y, rate, strict=True))
-
-
-def _rk4(y: tuple, h6: float, k1: tuple, k2: tuple, k3: tuple, k4: tuple) -> tuple:
-    """The classical combination y + h/6·(k1 + 2·(k2 + k3) + k4), summed in the scalar model's order."""
-    return tuple(a + h6 * (p + 2.0 * (q + r) + s) for a, p, q, r, s in zip(y, k1, k2, k3, k4, strict=True))
-
-
-def _seed_position(pos, v, h2: float, dt: float, h6: float, k1: tuple, k2: tuple, k3: tuple) -> tuple:
-    """The seed path's position update: ṗ = v evaluated at the four stages, then combined."""
-    return tuple(
-        p + h6 * (u + 2.0 * ((u + h2 * a1) + (u + h2 * a2)) + (u + dt * a3))
-        for p, u, a1, a2, a3 in zip(pos, v, k1[:3], k2[:3], k3[:3], strict=True)
-    )
 
 
 def _yaw_reaction(d: tuple):
@@ -148,41 +121,12 @@ def quat_to_euler(qw, qx, qy, qz):
     return lm.atan2(r32, r33), -lm.asin(r31), lm.atan2(r21, r11)
 
 
-def quat_from_yaw(yaw):
+def quat_from_yaw(yaw: np.ndarray) -> tuple:
+    """rigid_body.quat_from_yaw per lane (the start attitude), with glibc's cos and sin."""
     lm = vlibm()
     half = 0.5 * yaw
     zero = np.zeros_like(yaw)
     return lm.cos(half), zero, zero.copy(), lm.sin(half)
-
-
-def quat_exp_rate(p, q, r, dt):
-    """rigid_body.quat_exp_rate per lane (identity where the rate is 0)."""
-    lm = vlibm()
-    rate = np.sqrt(p * p + q * q + r * r)
-    still = rate == 0.0
-    with np.errstate(invalid="ignore", divide="ignore"):
-        half = 0.5 * rate * dt
-        s = lm.sin(half) / rate
-        out = (lm.cos(half), s * p, s * q, s * r)
-    if still.any():
-        out = tuple(np.where(still, v, c) for v, c in zip((1.0, 0.0, 0.0, 0.0), out, strict=True))
-    return out
-
-
-def normalised(qw, qx, qy, qz):
-    n = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    return qw * n, qx * n, qy * n, qz * n
-
-
-def touch_down(state: dict, down: np.ndarray) -> None:
-    """ground.touchdown on the lanes of `down`, in place: z, v and ω zero, level with the yaw kept."""
-    qw, qx, qy, qz = state["qw"], state["qx"], state["qy"], state["qz"]
-    _, _, yaw = quat_to_euler(qw[down], qx[down], qy[down], qz[down])
-    level = quat_from_yaw(yaw)
-    for name in ("pz", "vx", "vy", "vz", "wp", "wq", "wr"):
-        state[name][down] = 0.0
-    for name, value in zip(("qw", "qx", "qy", "qz"), level, strict=True):
-        state[name][down] = value
 
 
 class BatchPlant(Lanes):
@@ -279,25 +223,19 @@ class BatchPlant(Lanes):
         n = max(1, math.ceil(h / self.kind.dt_max - 1e-9))
         dt = h / n
         with np.errstate(all="ignore"):  # a diverging lane may overflow; it is stopped by the engine
-            if self.kind.attitude == "seed-per-ms":
-                self._run_seed(t, dt, n)
-                self.update_outputs(t + h)
-            else:
-                self.update_outputs(t + h, self._run_rk4(t, dt, n))
-
-    def _rates(self, f, tx, ty, tz, qw, qx, qy, qz, wp, wq, wr):
-        """kernels.rates on arrays (plain arithmetic: the scalar kernel serves arrays as it is)."""
-        return kernels.rates(self.body_columns, f, tx, ty, tz, qw, qx, qy, qz, wp, wq, wr)
-
-    def _step_constants(self, dt: float) -> tuple:
-        return (
-            self.inv_vn, self.k_t, self.k_q, self.arm_kt, self.weight, self.kind.lag, self.inv_tau,
-            self.base, 0.5 * dt, dt / 6.0,
-        )  # fmt: skip
+            run = self._run_seed if self.kind.attitude == "seed-per-ms" else self._run_rk4
+            self.update_outputs(t + h, run(t, dt, n))
 
     def _run_rk4(self, t: float, dt: float, n: int) -> np.ndarray:
         """The substeps; returns (roll, pitch, yaw) after them, (3, N), computed in the same compiled loop."""
         # the scalar model's own substep (crazyflie_plant.kernels.rk4_substep), compiled, on every lane
+        return self._run_compiled(rk4_lanes, t, dt, n)
+
+    def _run_seed(self, t: float, dt: float, n: int) -> np.ndarray:
+        """docs/SEED_MODEL.md §7.6: the scalar model's kernels.seed_substep, compiled, on every lane."""
+        return self._run_compiled(seed_lanes, t, dt, n)
+
+    def _run_compiled(self, lanes_loop, t: float, dt: float, n: int) -> np.ndarray:  # noqa: ANN001
         inv_vn, h2, lanes = self.inv_vn, 0.5 * dt, self.mass.shape[0]
         s = np.empty((n, 3, lanes))
         for k in range(n):
@@ -305,7 +243,8 @@ class BatchPlant(Lanes):
             s[k, 0] = self.voltage(tk) * inv_vn
             s[k, 1] = self.voltage(tk + h2) * inv_vn
             s[k, 2] = self.voltage(tk + dt) * inv_vn
-        jr = self.j_rotor if self.kind.lag else np.zeros(lanes)
+        lag = self.kind.lag
+        jr = self.j_rotor if lag else np.zeros(lanes)
         motors = np.stack(
             (*self.wrench0, *self.base, self.k_t, self.k_q, self.arm_kt, self.weight, self.inv_tau, jr),
             axis=1,
@@ -313,82 +252,11 @@ class BatchPlant(Lanes):
         y = np.array([getattr(self, name) for name in STATE])
         on_ground = self.on_ground.copy()
         euler = np.empty((3, lanes))
-        rk4_lanes(self.body, motors, y, on_ground, s, dt, self.kind.lag, self.kind.ground, euler)
+        lanes_loop(self.body, motors, y, on_ground, s, dt, lag, self.kind.ground, euler)
         for name, row in zip(STATE, y, strict=True):
             setattr(self, name, row)
         self.on_ground = on_ground
         return euler
-
-    def _commit(self, new: dict, rest) -> None:
-        """Store a substep's body state: resting lanes keep theirs, lanes below the floor touch down."""
-        if rest is not None:
-            for name, value in new.items():
-                new[name] = np.where(rest, getattr(self, name), value)
-        if self.kind.ground:
-            down = new["pz"] < 0.0
-            if rest is not None:
-                down &= ~rest
-            if down.any():
-                touch_down(new, down)
-            self.on_ground = down if rest is None else (rest | down)
-        for name, value in new.items():
-            setattr(self, name, value)
-
-    def _run_seed(self, t: float, dt: float, n: int) -> None:
-        """docs/SEED_MODEL.md §7.6 as crazyflie_plant.model.Plant._run_seed, per lane."""
-        inv_vn, kt, kq, arm, weight, lag, inv_tau, base, h2, h6 = self._step_constants(dt)
-        f0, tx0, ty0, tz0 = self.wrench0
-
-        def stage(sv, age, w, o, q):
-            """(ax, ay, az, ṗ, q̇, ṙ, rotor accelerations) at one RK4 stage."""
-            if lag:
-                f, tx, ty, tz = _wrench(*o, kt, kq, arm)
-                d = tuple((b * sv - r) * inv_tau for b, r in zip(base, o, strict=True))
-            else:
-                s2v = sv * sv
-                f, tx, ty, tz = f0 * s2v, tx0 * s2v, ty0 * s2v, tz0 * s2v
-                d = (0.0, 0.0, 0.0, 0.0)
-            qs = quat_mul(q, quat_exp_rate(*w, age))
-            rates = self._rates(f, tx, ty, tz, *qs, *w)
-            return (*rates[:3], *rates[7:], *d)
-
-        for k in range(n):
-            tk = t + k * dt
-            va = self.voltage(tk) * inv_vn
-            o = (self.o1, self.o2, self.o3, self.o4)
-            rest = None
-            if self.on_ground.any():
-                f = _wrench(*o, kt, kq, arm)[0] if lag else f0 * va * va
-                rest = self.on_ground & (f <= weight)
-                if lag:  # resting lanes: one Euler step of the rotors
-                    rested = tuple(r + dt * (b * va - r) * inv_tau for b, r in zip(base, o, strict=True))
-                if rest.all():
-                    if lag:
-                        self.o1, self.o2, self.o3, self.o4 = rested
-                    continue
-            vb = self.voltage(tk + h2) * inv_vn
-            vd = self.voltage(tk + dt) * inv_vn
-            q = (self.qw, self.qx, self.qy, self.qz)
-            w = (self.wp, self.wq, self.wr)
-            v = (self.vx, self.vy, self.vz)
-            k1 = stage(va, 0.0, w, o, q)
-            k2 = stage(vb, h2, _advance(w, h2, k1[3:6]), _advance(o, h2, k1[6:]), q)
-            k3 = stage(vb, h2, _advance(w, h2, k2[3:6]), _advance(o, h2, k2[6:]), q)
-            k4 = stage(vd, dt, _advance(w, dt, k3[3:6]), _advance(o, dt, k3[6:]), q)
-            # p, v, ω, rotors: the classical RK4 combination; ṗ = v at the four stages, summed as the
-            # scalar model sums them
-            pos = (self.px, self.py, self.pz)
-            new = dict(zip(("px", "py", "pz"), _seed_position(pos, v, h2, dt, h6, k1, k2, k3), strict=True))
-            new.update(zip(("vx", "vy", "vz"), _rk4(v, h6, k1[:3], k2[:3], k3[:3], k4[:3]), strict=True))
-            new.update(zip(("wp", "wq", "wr"), _rk4(w, h6, k1[3:6], k2[3:6], k3[3:6], k4[3:6]), strict=True))
-            if lag:
-                moved = _rk4(o, h6, k1[6:], k2[6:], k3[6:], k4[6:])
-                if rest is not None:
-                    moved = tuple(np.where(rest, r, m) for r, m in zip(rested, moved, strict=True))
-                self.o1, self.o2, self.o3, self.o4 = moved
-            qn = normalised(*quat_mul(q, quat_exp_rate(new["wp"], new["wq"], new["wr"], dt)))
-            new["qw"], new["qx"], new["qy"], new["qz"] = qn
-            self._commit(new, rest)
 
     # ------------------------------------------------------------------ outputs
     def update_outputs(self, t: float, euler: np.ndarray | None = None) -> None:

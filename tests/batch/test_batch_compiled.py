@@ -21,7 +21,7 @@ def _fma_count(dispatcher) -> int:
 
 def test_no_fma_in_the_compiled_plant() -> None:
     compiled.warm_up()
-    counts = {"rk4_lanes": _fma_count(compiled.rk4_lanes)}
+    counts = {"rk4_lanes": _fma_count(compiled.rk4_lanes), "seed_lanes": _fma_count(compiled.seed_lanes)}
     counts.update({name: _fma_count(f) for name, f in compiled.PLANT.items()})
     assert not any(counts.values()), counts
 
@@ -43,6 +43,9 @@ def test_the_lanes_run_the_scalar_models_own_code() -> None:
         "effects_derivative": kernels.effects_derivative, "rates": kernels.rates,
         "touchdown": ground.touchdown, "quat_to_euler": rigid_body.quat_to_euler,
         "_wrench": rotors.body_wrench, "_lag_stages": rotors.lag_stages,
+        "seed_substep": kernels.seed_substep, "seed_stage": kernels.seed_stage,
+        "quat_mul": rigid_body.quat_mul, "quat_exp_rate": rigid_body.quat_exp_rate,
+        "normalised": rigid_body.normalised,
     }  # fmt: skip
     for name, func in sources.items():
         assert compiled.PLANT[name].py_func.__code__ is func.__code__, name
