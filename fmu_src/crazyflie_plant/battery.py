@@ -91,7 +91,13 @@ class OcvIrBattery(PolynomialBattery):
         self.hover_drop = self.r * float(p_elec_hover) / float(v_nominal)
 
     def voltage(self, t: float, load_power: float = 0.0) -> float:
-        ocv = super().voltage(t) + self.hover_drop
-        disc = ocv * ocv - 4.0 * self.r * load_power * self.inv_eta
-        # beyond the pack's maximum power (disc < 0) the voltage collapses to OCV/2, the maximum-power point
-        return 0.5 * (ocv + math.sqrt(disc)) if disc > 0.0 else 0.5 * ocv
+        return ocv_ir_voltage(super().voltage(t), self.hover_drop, self.r, self.inv_eta, load_power)
+
+
+def ocv_ir_voltage(v_eq12, hover_drop, r, inv_eta, load_power):  # noqa: ANN001, ANN201 - a kernel
+    """OcvIrBattery's terminal voltage: OCV = eq. (12) + the hover drop, the larger root of
+    V² − OCV·V + R·P/η = 0."""
+    ocv = v_eq12 + hover_drop
+    disc = ocv * ocv - 4.0 * r * load_power * inv_eta
+    # beyond the pack's maximum power (disc < 0) the voltage collapses to OCV/2, the maximum-power point
+    return 0.5 * (ocv + math.sqrt(disc)) if disc > 0.0 else 0.5 * ocv

@@ -78,6 +78,13 @@ def effect_constants(params: PlantParams) -> tuple[float, ...]:
     )
 
 
+def shaft_power(gains, o1, o2, o3, o4):  # noqa: ANN001, ANN201 - a kernel
+    """Σ g_i·|ω_i|³: the rotors' total shaft power for the load-dependent battery."""
+    g1, g2, g3, g4 = gains
+    o1, o2, o3, o4 = abs(o1), abs(o2), abs(o3), abs(o4)
+    return g1 * o1 * o1 * o1 + g2 * o2 * o2 * o2 + g3 * o3 * o3 * o3 + g4 * o4 * o4 * o4
+
+
 def hover_shaft_power(params: PlantParams) -> float:
     """Shaft power of the four rotors in hover, 4·κ·ω_h³ = 4·r·T·ω_h with a thrust-to-torque ratio r, W."""
     omega_h = math.sqrt(params.mass * params.g / (4.0 * params.k_t))
@@ -147,9 +154,7 @@ class EffectsPlant(Plant):
     def _shaft_power(self) -> float:
         if not self._uses_load:
             return 0.0
-        g1, g2, g3, g4 = self._power_gains
-        o1, o2, o3, o4 = abs(self._o1), abs(self._o2), abs(self._o3), abs(self._o4)
-        return g1 * o1 * o1 * o1 + g2 * o2 * o2 * o2 + g3 * o3 * o3 * o3 + g4 * o4 * o4 * o4
+        return shaft_power(self._power_gains, self._o1, self._o2, self._o3, self._o4)
 
     def _update_outputs(self, t: float) -> None:
         super()._update_outputs(t)

@@ -33,22 +33,32 @@ def cubic_thrust(map_name: str, u: float) -> float:
     return f if f > 0.0 else 0.0
 
 
+def eq13_speed(pwm, v, slope, offset, gain, stops):  # noqa: ANN001, ANN201 - a kernel
+    """eq. (13)'s ω_ss at voltage v; gain = RPM_TO_RAD_S / V_nominal; a stopped motor at PWM 0 if stops."""
+    return 0.0 if stops and pwm <= 0 else (slope * pwm + offset) * gain * v
+
+
+def cubic_speed(pwm, v, c0, c1, c2, c3, inv_kt, inv_full):  # noqa: ANN001, ANN201 - a kernel
+    """The cubic map's ω_ss = sqrt(T/k_t) at voltage v, 0 where T <= 0."""
+    u = pwm * inv_full * v
+    f = c0 + u * (c1 + u * (c2 + u * c3))
+    return math.sqrt(f * inv_kt) if f > 0.0 else 0.0
+
+
 def steady_speed(params: PlantParams) -> Callable[[float, float], float]:
-    """ω_ss(pwm, V) in rad/s for one motor, for the params' thrust_map."""
+    """ω_ss(pwm, V) in rad/s for one motor, for the params' thrust_map (the kernels above, bound)."""
     if params.thrust_map == "eq13":
         slope, offset, stops = params.rpm_per_pwm, params.rpm_offset, params.motor_stops_at_zero
         gain = RPM_TO_RAD_S / params.v_nominal
 
         def eq13(pwm: float, v: float) -> float:
-            return 0.0 if stops and pwm <= 0 else (slope * pwm + offset) * gain * v
+            return eq13_speed(pwm, v, slope, offset, gain, stops)
 
         return eq13
     c0, c1, c2, c3 = CUBIC_THRUST[params.thrust_map]
     inv_kt, inv_full = 1.0 / params.k_t, 1.0 / PWM_FULL_SCALE
 
     def cubic(pwm: float, v: float) -> float:
-        u = pwm * inv_full * v
-        f = c0 + u * (c1 + u * (c2 + u * c3))
-        return math.sqrt(f * inv_kt) if f > 0.0 else 0.0
+        return cubic_speed(pwm, v, c0, c1, c2, c3, inv_kt, inv_full)
 
     return cubic

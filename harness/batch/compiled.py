@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 import numba
 import numpy as np
-from crazyflie_plant import ground, kernels, rigid_body, rotors
+from crazyflie_plant import battery, effects, ground, kernels, rigid_body, rotors, thrust
 from crazyflie_twin import attitude_pid_controller as twin_attitude
 from crazyflie_twin import controller_pid as twin_controller
 from crazyflie_twin import filter as twin_filter
@@ -85,6 +85,16 @@ def _twin_kernels() -> dict[str, Callable]:
 
 
 PLANT = _plant_kernels()
+LAWS = {
+    "eq13_speed": compile_kernel(thrust.eq13_speed, {}),
+    "cubic_speed": compile_kernel(thrust.cubic_speed, {}),
+    "ocv_ir_voltage": compile_kernel(battery.ocv_ir_voltage, {}),
+    "shaft_power": compile_kernel(effects.shaft_power, {}),
+}
+_eq13_speed = LAWS["eq13_speed"]
+_cubic_speed = LAWS["cubic_speed"]
+_ocv_ir_voltage = LAWS["ocv_ir_voltage"]
+_shaft_power = LAWS["shaft_power"]
 TWIN = _twin_kernels()
 _pid_update = TWIN["pid_update"]
 _pid_reset = TWIN["pid_reset"]
@@ -144,6 +154,38 @@ def seed_lanes(body, motors, y, on_ground, s, dt, lag, has_ground, euler):  # no
             y[j, i] = yt[j]
         on_ground[i] = g
         euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+
+
+@numba.njit(**_OPTIONS)
+def eq13_lanes(pwm, v, slope, offset, gain, stops, out):  # noqa: ANN001, ANN201 - compiled
+    """thrust.eq13_speed per motor and lane: pwm, out (4, N); v, slope, offset, gain, stops (N,)."""
+    for i in range(v.shape[0]):
+        for m in range(4):
+            out[m, i] = _eq13_speed(pwm[m, i], v[i], slope[i], offset[i], gain[i], stops[i])
+
+
+@numba.njit(**_OPTIONS)
+def cubic_lanes(pwm, v, coeffs, inv_kt, inv_full, out):  # noqa: ANN001, ANN201 - compiled
+    """thrust.cubic_speed per motor and lane; coeffs (c0, c1, c2, c3), shared."""
+    c0, c1, c2, c3 = coeffs
+    for i in range(v.shape[0]):
+        for m in range(4):
+            out[m, i] = _cubic_speed(pwm[m, i], v[i], c0, c1, c2, c3, inv_kt[i], inv_full)
+
+
+@numba.njit(**_OPTIONS)
+def ocv_ir_lanes(v_eq12, hover_drop, r, inv_eta, power, out):  # noqa: ANN001, ANN201 - compiled
+    """battery.ocv_ir_voltage per lane; v_eq12 the time law's voltage (shared), the rest (N,)."""
+    for i in range(out.shape[0]):
+        out[i] = _ocv_ir_voltage(v_eq12, hover_drop[i], r[i], inv_eta[i], power[i])
+
+
+@numba.njit(**_OPTIONS)
+def shaft_power_lanes(gains, o1, o2, o3, o4, out):  # noqa: ANN001, ANN201 - compiled
+    """effects.shaft_power per lane; gains (4, N)."""
+    for i in range(out.shape[0]):
+        g = (gains[0, i], gains[1, i], gains[2, i], gains[3, i])
+        out[i] = _shaft_power(g, o1[i], o2[i], o3[i], o4[i])
 
 
 @numba.njit(**_OPTIONS)
@@ -226,6 +268,11 @@ def controller_lanes(pids, c, pc, ci, pf, sp, spm, st, gyro, step):  # noqa: ANN
 def warm_up() -> None:
     """Compile the lane loops now (a few seconds, once per process) rather than inside the first tick."""
     n = 1
+    one, four = np.ones(n), np.ones((4, n))
+    eq13_lanes(four, one, one, one, one, np.zeros(n, dtype=bool), np.empty((4, n)))
+    cubic_lanes(four, one, (0.0, 1.0, 0.0, 0.0), one, 1.0, np.empty((4, n)))
+    ocv_ir_lanes(3.7, one, one, one, one, np.empty(n))
+    shaft_power_lanes(four, one, one, one, one, np.empty(n))
     for lanes in (rk4_lanes, seed_lanes):
         for lag in (False, True):
             lanes(

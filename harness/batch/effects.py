@@ -2,10 +2,11 @@
 
 The RK4 substep with its stage derivative is the scalar model's own kernel
 (crazyflie_plant.kernels.effects_substep), compiled and run per lane (harness/batch/compiled.py), with the
-constants per lane from the scalar code itself (effects.effect_constants). Around it, on arrays:
-- steady speeds (thrust.steady_speed): eq. (13)'s motor stop at PWM 0, the cubic map's f > 0 clamp;
-- the ocv-ir battery (battery.OcvIrBattery): per-lane voltage from the lane's shaft power, disc > 0;
-- the motor transport delay: one FIFO of (time, PWM arrays) per batch (the delay is part of PlantKind).
+constants per lane from the scalar code itself (effects.effect_constants). The laws around it are the
+scalar model's kernels too, compiled with lane loops: the steady speeds (thrust.eq13_speed, cubic_speed),
+the ocv-ir battery's voltage (battery.ocv_ir_voltage) and the shaft power (effects.shaft_power). Here, on
+arrays: the motor transport delay, one FIFO of (time, PWM arrays) per batch (the delay is part of
+PlantKind).
 Constants that the scalar plant derives once are columns too: κ and the battery's r, 1/η and hover drop from
 the scalar code itself, the power gains, 1/k_t and eq. (13)'s gain from the columns by the scalar's one
 operation each (_derive).
@@ -22,7 +23,7 @@ from crazyflie_plant.params import PlantParams, torque_coefficient
 from crazyflie_plant.rotors import RPM_TO_RAD_S
 from crazyflie_plant.thrust import CUBIC_THRUST, PWM_FULL_SCALE
 
-from harness.batch.compiled import effects_lanes
+from harness.batch.compiled import cubic_lanes, effects_lanes, eq13_lanes, ocv_ir_lanes, shaft_power_lanes
 from harness.batch.lanes import column
 from harness.batch.plant import STATE, BatchPlant, PlantKind, quat_to_euler
 
@@ -83,38 +84,34 @@ class BatchEffectsPlant(BatchPlant):
 
     # ------------------------------------------------------------------ the laws
     def volt(self, t: float, power: float | np.ndarray) -> float | np.ndarray:
-        """The battery voltage per lane at the shaft power (OcvIrBattery.voltage), or the time-only law's."""
+        """The battery voltage per lane at the shaft power (battery.ocv_ir_voltage), or the time-only
+        law's."""
         if self.kind.battery != "ocv-ir":
             return self.voltage(t)
-        ocv = self._volt(t) + self.ocv_drop
-        disc = ocv * ocv - 4.0 * self.ocv_r * power * self.ocv_inv_eta
-        return np.where(disc > 0.0, 0.5 * (ocv + np.sqrt(disc)), 0.5 * ocv)
+        out = np.empty(self.mass.shape)
+        power = np.broadcast_to(np.asarray(power, dtype=np.float64), out.shape)
+        ocv_ir_lanes(float(self._volt(t)), self.ocv_drop, self.ocv_r, self.ocv_inv_eta, power, out)
+        return out
 
     def shaft_power(self) -> float | np.ndarray:
-        """EffectsPlant._shaft_power: Σ g_i·|ω_i|³ for the ocv-ir battery, else 0."""
+        """EffectsPlant._shaft_power (effects.shaft_power) for the ocv-ir battery, else 0."""
         if self.kind.battery != "ocv-ir":
             return 0.0
-        g1, g2, g3, g4 = self.power_gains
-        o1, o2, o3, o4 = np.abs(self.o1), np.abs(self.o2), np.abs(self.o3), np.abs(self.o4)
-        return g1 * o1 * o1 * o1 + g2 * o2 * o2 * o2 + g3 * o3 * o3 * o3 + g4 * o4 * o4 * o4
+        out = np.empty(self.mass.shape)
+        shaft_power_lanes(np.array(self.power_gains), self.o1, self.o2, self.o3, self.o4, out)
+        return out
 
-    def _speeds(self, v: float | np.ndarray) -> tuple:
-        """thrust.steady_speed per motor at voltage v: eq. (13) with its motor stop, or the cubic map."""
-        out = []
+    def _speeds(self, v: float | np.ndarray) -> np.ndarray:
+        """thrust.steady_speed per motor at voltage v, (4, N): eq. (13) with its motor stop, or the cubic
+        map."""
+        pwm = np.array(self.pwm, dtype=np.float64)
+        v = np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=np.float64), self.mass.shape))
+        out = np.empty((4, self.mass.shape[0]))
         if self._cubic is None:
-            for m in self.pwm:
-                b = (self.rpm_per_pwm * m + self.rpm_offset) * self.gain * v
-                if self._any_stops:
-                    b = np.where(self.stops & (m <= 0), 0.0, b)
-                out.append(b)
-            return tuple(out)
-        c0, c1, c2, c3 = self._cubic
-        inv_full = 1.0 / PWM_FULL_SCALE
-        for m in self.pwm:
-            u = m * inv_full * v
-            f = c0 + u * (c1 + u * (c2 + u * c3))
-            out.append(np.where(f > 0.0, np.sqrt(f * self.inv_kt), 0.0))
-        return tuple(out)
+            eq13_lanes(pwm, v, self.rpm_per_pwm, self.rpm_offset, self.gain, self.stops, out)
+        else:
+            cubic_lanes(pwm, v, self._cubic, self.inv_kt, 1.0 / PWM_FULL_SCALE, out)
+        return out
 
     # ------------------------------------------------------------------ stepping
     def do_step(self, t: float, h: float) -> None:

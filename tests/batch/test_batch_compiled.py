@@ -21,8 +21,11 @@ def _fma_count(dispatcher) -> int:
 
 def test_no_fma_in_the_compiled_plant() -> None:
     compiled.warm_up()
-    counts = {"rk4_lanes": _fma_count(compiled.rk4_lanes), "seed_lanes": _fma_count(compiled.seed_lanes)}
+    counts = {"rk4_lanes": _fma_count(compiled.rk4_lanes)}
     counts.update({name: _fma_count(f) for name, f in compiled.PLANT.items()})
+    counts.update({name: _fma_count(f) for name, f in compiled.LAWS.items()})
+    for loop in ("seed_lanes", "eq13_lanes", "cubic_lanes", "ocv_ir_lanes", "shaft_power_lanes"):
+        counts[loop] = _fma_count(getattr(compiled, loop))
     assert not any(counts.values()), counts
 
 
@@ -49,6 +52,14 @@ def test_the_lanes_run_the_scalar_models_own_code() -> None:
     }  # fmt: skip
     for name, func in sources.items():
         assert compiled.PLANT[name].py_func.__code__ is func.__code__, name
+    from crazyflie_plant import battery, effects, thrust
+
+    laws = {
+        "eq13_speed": thrust.eq13_speed, "cubic_speed": thrust.cubic_speed,
+        "ocv_ir_voltage": battery.ocv_ir_voltage, "shaft_power": effects.shaft_power,
+    }  # fmt: skip
+    for name, func in laws.items():
+        assert compiled.LAWS[name].py_func.__code__ is func.__code__, name
     from crazyflie_twin import filter as twin_filter
     from crazyflie_twin import pid as twin_pid
 
