@@ -38,11 +38,21 @@ def _float_function(name: str):
     return fn
 
 
+def _float_function2(name: str):
+    fn = getattr(_libm, name)
+    fn.restype = ctypes.c_float
+    fn.argtypes = [ctypes.c_float, ctypes.c_float]
+    return fn
+
+
 # Each returns a Python float that holds the binary32 result exactly.
 tanf = _float_function("tanf")
 sinf = _float_function("sinf")
 cosf = _float_function("cosf")
 cbrtf = _float_function("cbrtf")
+# kalmanCoreExternalizeState's Euler angles (docs/FIRMWARE.md §18)
+asinf = _float_function("asinf")
+atan2f = _float_function2("atan2f")
 
 
 def bits(x: float) -> int:
