@@ -315,3 +315,16 @@ def test_pose_residual_order_differs_between_releases(kernels):
         assert math.hypot(d0, d1) > 0.01
         angles[release] = math.atan2(d1, d0)
     assert sorted(abs(a) for a in angles.values()) == pytest.approx([0.0, yaw], abs=0.02)
+
+
+@pytest.mark.parametrize(("release", "drag_shows"), [("2023.11", False), ("2026.08", True)])
+def test_drag_terms_only_in_2026_08(kernels, release, drag_shows):
+    # level hover, body velocity 1 m/s along x, no rotation: dp/dt = -dragB_x * v (2026.08's drag model;
+    # 2023.11 has none), so one 10 ms prediction takes 0.01 * 0.5 off PX
+    x, P, meta, params = _core(release)
+    params[kalman_core.K_DRAG_X] = f32(0.5)
+    x[kalman_core.I_S + kalman_core.PX] = f32(1.0)
+    z = f32(0.0)
+    kernels.predict(x, P, meta, params, z, z, kalman_core.GRAVITY, z, z, z, 10, True)
+    px = x[kalman_core.I_S + kalman_core.PX]
+    assert px == (f32(1.0) - f32(0.01) * f32(0.5) if drag_shows else f32(1.0))
