@@ -165,7 +165,11 @@ def test_symmetrise_bounds_nan_large_and_tiny_variances(kernels):
     P[6, 7], P[7, 6] = f32(1.0), f32(3.0)  # 0.5*1 + 0.5*3
     P[0, 8], P[8, 0] = f32(150.0), f32(150.0)  # > 100 off the diagonal -> 100
     P[8, 8] = f32(0.25)
+    # 0.5f*x + 0.5f*y, not (x + y)/2: they differ only for subnormals; half the smallest subnormal rounds to 0
+    tiny = np.array([1], dtype=np.uint32).view(np.float32)[0]
+    P[1, 2], P[2, 1] = tiny, tiny
     kernels.symmetrise(P)
+    assert _bits(P[1, 2]) == 0 and _bits(P[2, 1]) == 0
     assert P[0, 0] == 100 and P[1, 1] == 100
     assert P[2, 2] == f32(1e-6) and P[3, 3] == f32(1e-6)
     assert P[4, 5] == P[5, 4] == -7
@@ -241,13 +245,13 @@ def test_supervisor_limits_are_parameters_and_zero_disables_them(kernels):
     assert kernels.is_state_within_bounds(x, params)
 
 
-def _tick(k, state, now_ms, flying=True, pos=None):
+def _tick(k, state, now_ms, flying=True, pos=None, imu=True, acc_x=0.0):
     x, P, meta, est, drv, params = state
     z = f32(0.0)
     has_pos = pos is not None
     px, py, pz = (f32(v) for v in (pos or (0.0, 0.0, 0.0)))
     return k.kalman_tick(
-        x, P, meta, est, drv, params, now_ms, flying, True, z, z, z, True, z, z, f32(1.0),
+        x, P, meta, est, drv, params, now_ms, flying, imu, z, z, z, imu, f32(acc_x), z, f32(1.0),
         has_pos, px, py, pz, f32(0.01), False, z, z, z, z, z, z, f32(1.0), z, z,
     )  # fmt: skip
 
@@ -258,10 +262,12 @@ def test_out_of_bounds_resets_at_the_start_of_the_next_tick(kernels):
     for now in range(1, 18):
         _tick(kernels, state, now)
     x[kalman_core.I_S + kalman_core.X] = f32(150.0)  # a diverged estimate
-    ext = _tick(kernels, state, 18)
+    ext = _tick(kernels, state, 18, acc_x=0.125)
     assert ext[0] == f32(150.0)  # this tick still externalizes it
     assert drv[estimator_kalman.D_RESET] == 1
-    _tick(kernels, state, 19)
+    ext = _tick(kernels, state, 19, imu=False)
+    # accLatest is not part of the estimator's reset: R = I after it, so world acc = (0.125, 0, 1 - 1)
+    assert (ext[6], ext[7], ext[8]) == (f32(0.125), 0, 0)
     # re-initialised at 19: position 0, P from the initial deviations (process noise at 19 has dt = 0, so the
     # initial 10000 stays), both clocks at 19, the sub-samplers emptied
     assert drv[estimator_kalman.D_RESET] == 0
@@ -269,7 +275,7 @@ def test_out_of_bounds_resets_at_the_start_of_the_next_tick(kernels):
     assert P[0, 0] == 10000
     assert meta[kalman_core.M_LAST_PREDICTION_MS] == 19
     assert meta[kalman_core.M_LAST_PROCESS_NOISE_MS] == 19
-    assert drv[estimator_kalman.D_ACC_COUNT] == 1  # only the sample queued after the reset
+    assert drv[estimator_kalman.D_ACC_COUNT] == 0  # the samples queued before the reset are dropped
     # the prediction schedule keeps its phase: 21 is due (dt = 2 ms), not 29
     assert drv[estimator_kalman.D_NEXT_PREDICTION_MS] == 21
     _tick(kernels, state, 21)
