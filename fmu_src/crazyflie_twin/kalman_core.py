@@ -146,10 +146,14 @@ def make_core() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def mat_mult(a, b):  # noqa: ANN001, ANN201 - a kernel
-    """arm_mat_mult_f32: each element summed from +0.0f over ascending k, a float32 multiply and add each."""
+    """arm_mat_mult_f32: each element summed from +0.0f over ascending k, a float32 multiply and add each.
+
+    All products at once (one broadcast multiply), then added in ascending k; numpy's own sum reductions
+    are not sequential (pairwise, unrolled), so they are not used."""
+    products = a.reshape((a.shape[0], a.shape[1], 1)) * b.reshape((1, b.shape[0], b.shape[1]))
     acc = np.zeros((a.shape[0], b.shape[1]), dtype=np.float32)
     for k in range(a.shape[1]):
-        acc = acc + a[:, k : k + 1] * b[k : k + 1, :]
+        acc = acc + products[:, k, :]
     return acc
 
 
@@ -158,7 +162,7 @@ def store_bounded(P, p):  # noqa: ANN001, ANN201 - a kernel
 
     P[i][j] = P[j][i] = 100 if p is NaN or > 100; 1e-6 if i == j and p < 1e-6; else p. There is no lower
     bound off the diagonal."""
-    b = np.where((p != p) | (p > MAX_COVARIANCE), MAX_COVARIANCE, p)
+    b = np.fmin(p, MAX_COVARIANCE)  # fmin gives the bound for NaN too
     for i in range(DIM):
         if b[i, i] < MIN_COVARIANCE:
             b[i, i] = MIN_COVARIANCE
@@ -384,6 +388,38 @@ def scalar_update(x, P, meta, h, error, std_meas_noise):  # noqa: ANN001, ANN201
     meta[M_IS_UPDATED] = 1
 
 
+def scalar_update_unit(x, P, meta, m, error, std_meas_noise):  # noqa: ANN001, ANN201 - a kernel
+    """scalar_update with h = e_m (every position and pose update), the same bits with fewer operations.
+
+    With h a unit row and P, K and (KH-I)P finite, every product with a zero of h, KH or KH-I is a signed zero
+    that leaves the firmware's running sums unchanged (a sum that starts at +0.0 is never -0.0, and x + ±0 = x
+    for x != 0); what remains is PH' = P[:, m] + 0, HPH'+R = R + PH'[m], and in each element of (KH-I)P and
+    its product with (KH-I)' two terms, whose sum in either order is a + b + 0. Anything non-finite takes the
+    general path, where 0 * inf = NaN spreads as in the firmware. tests/twin/test_kalman_vectors.py compares
+    both paths."""
+    pht = P[:, m] + ZERO
+    r = std_meas_noise * std_meas_noise
+    hphr = r + pht[m]
+    K = pht / hphr
+    kcol = K + ZERO  # the column m of KH (0.0f + K[i]*1)
+    kmm = kcol[m] - ONE  # (KH - I)[m][m]
+    # (KH - I) P: rows i != m are -P[i, :] + KH[i][m] P[m, :]; row m is (KH - I)[m][m] P[m, :]
+    t = (-P + kcol.reshape((DIM, 1)) * P[m : m + 1, :]) + ZERO
+    t[m, :] = ZERO + kmm * P[m, :]
+    # a non-finite entry of P or K leaves one in t (P[m][j] reaches every row, P[i][j] its own, K its row)
+    if not np.isfinite(t).all():
+        scalar_update(x, P, meta, unit_row(m), error, std_meas_noise)
+        return
+    x[I_S : I_S + DIM] = x[I_S : I_S + DIM] + K * error
+    # ((KH - I) P) (KH - I)': columns j != m are -t[:, j] + t[:, m] KH[j][m]; column m: t[:, m] (KH - I)[m][m]
+    joseph = (-t + t[:, m : m + 1] * kcol.reshape((1, DIM))) + ZERO
+    joseph[:, m] = ZERO + t[:, m] * kmm
+    kr = K * r
+    noise = kr.reshape((DIM, 1)) * K.reshape((1, DIM))
+    store_bounded(P, HALF * joseph + HALF * joseph.T + noise)
+    meta[M_IS_UPDATED] = 1
+
+
 def unit_row(i):  # noqa: ANN001, ANN201 - a kernel
     h = np.zeros(DIM, dtype=np.float32)
     h[i] = ONE
@@ -392,9 +428,10 @@ def unit_row(i):  # noqa: ANN001, ANN201 - a kernel
 
 def update_with_position(x, P, meta, px, py, pz, std_dev):  # noqa: ANN001, ANN201, PLR0913 - a kernel
     """kalmanCoreUpdateWithPosition: scalar updates of x, y, z in turn, each on the state the last left."""
-    scalar_update(x, P, meta, unit_row(X), px - x[I_S + X], std_dev)
-    scalar_update(x, P, meta, unit_row(Y), py - x[I_S + Y], std_dev)
-    scalar_update(x, P, meta, unit_row(Z), pz - x[I_S + Z], std_dev)
+    measured = (px, py, pz)
+    # a loop index, not three constants: numba would compile scalar_update_unit once per literal index
+    for i in range(3):
+        scalar_update_unit(x, P, meta, X + i, measured[i] - x[I_S + X + i], std_dev)
 
 
 def qqmul(ax, ay, az, aw, bx, by, bz, bw):  # noqa: ANN001, ANN201, PLR0913 - a kernel
@@ -418,9 +455,9 @@ def update_with_pose(x, P, meta, params, px, py, pz, qx, qy, qz, qw, std_pos, st
     else:
         rx, ry, rz, rw = qqmul(-ex, -ey, -ez, ew, qx, qy, qz, qw)
     s = TWO / rw
-    scalar_update(x, P, meta, unit_row(D0), s * rx, std_quat)
-    scalar_update(x, P, meta, unit_row(D1), s * ry, std_quat)
-    scalar_update(x, P, meta, unit_row(D2), s * rz, std_quat)
+    err = (s * rx, s * ry, s * rz)
+    for i in range(3):
+        scalar_update_unit(x, P, meta, D0 + i, err[i], std_quat)
 
 
 def finalize(x, P, meta):  # noqa: ANN001, ANN201 - a kernel

@@ -25,6 +25,8 @@ import kalman_vectors as kv  # noqa: E402
 from crazyflie_twin import cmsis, estimator_kalman, kalman_core  # noqa: E402
 
 f32 = np.float32
+# NaN and infinity are inputs here on purpose; numpy's warnings about IEEE arithmetic on them are noise
+pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
 CASES = [(r, s) for r in kv.RELEASES for s in kv.scenarios(r)]
 
 
@@ -334,3 +336,37 @@ def test_drag_terms_only_in_2026_08(kernels, release, drag_shows):
     kernels.predict(x, P, meta, params, z, z, kalman_core.GRAVITY, z, z, z, 10, True)
     px = x[kalman_core.I_S + kalman_core.PX]
     assert px == (f32(1.0) - f32(0.01) * f32(0.5) if drag_shows else f32(1.0))
+
+
+def _random_covariance(rng, scale_exponents=True):
+    a = rng.standard_normal((9, 9))
+    if scale_exponents:
+        a = a * 10.0 ** rng.integers(-6, 3, (9, 9))
+    return a.astype(np.float32)
+
+
+@pytest.mark.parametrize("m", range(9))
+def test_unit_row_update_is_the_general_update_bit_for_bit(kernels, m):
+    # scalar_update_unit skips the products with zeros; the general scalar_update is arm_mat_mult_f32's loops
+    # literally. Random P (badly scaled, with -0.0, zeros and negative entries), random errors and deviations,
+    # and non-finite P (NaN, +-inf), where both must give the same bits too.
+    rng = np.random.default_rng(100 + m)
+    for trial in range(60):
+        P = _random_covariance(rng)
+        if trial % 5 == 1:
+            P[rng.integers(9), :] = -0.0
+        if trial % 5 == 2:
+            P[:, m] = 0.0
+        if trial % 7 == 3:
+            P[rng.integers(9), rng.integers(9)] = [np.nan, np.inf, -np.inf][trial % 3]
+        std = f32([0.01, 0.0, 1e-20, 3.0][trial % 4])
+        error = f32(rng.standard_normal())
+        x1, _, meta1 = kalman_core.make_core()
+        x1[:9] = rng.standard_normal(9).astype(np.float32)
+        x2, P2, meta2 = x1.copy(), P.copy(), meta1.copy()
+        P1 = P.copy()
+        kernels.scalar_update(x1, P1, meta1, kalman_core.unit_row(m), error, std)
+        kernels.scalar_update_unit(x2, P2, meta2, m, error, std)
+        assert (x1.view(np.uint32) == x2.view(np.uint32)).all(), trial
+        assert (P1.view(np.uint32) == P2.view(np.uint32)).all(), trial
+        assert meta1[kalman_core.M_IS_UPDATED] == meta2[kalman_core.M_IS_UPDATED] == 1
