@@ -172,6 +172,11 @@ def main() -> None:
     parser.add_argument("--calls", type=int, default=300, help="calls per measured operation (plain Python)")
     parser.add_argument("--reps", type=int, default=5)
     args = parser.parse_args()
+    known = sorted(p.name[4:-14] for p in (DATA / "2026.08").glob("ekf_*_inputs.csv.gz"))
+    if args.scenario not in known:
+        parser.error(f"no vector scenario {args.scenario!r}; known: {', '.join(known)}")
+    if args.reps < 1 or args.calls < 1:
+        parser.error("--reps and --calls must be at least 1")
     inputs = read_inputs("2026.08", args.scenario)
     plain = measure(_bound(_plain_kernels(), False), inputs, args.calls, args.reps)
     compiled_loops = _bound(_compiled_kernels(), True)
