@@ -38,16 +38,23 @@ def _float_function(name: str):
     return fn
 
 
+def _float_function2(name: str):
+    fn = getattr(_libm, name)
+    fn.restype = ctypes.c_float
+    fn.argtypes = [ctypes.c_float, ctypes.c_float]
+    return fn
+
+
 # Each returns a Python float that holds the binary32 result exactly.
 tanf = _float_function("tanf")
 sinf = _float_function("sinf")
 cosf = _float_function("cosf")
 cbrtf = _float_function("cbrtf")
-# Brescianini's attitude error angle; atan2f for Mellinger's yaw from a setpoint quaternion (quat2rpy).
+# Brescianini's attitude error angle (acosf); kalmanCoreExternalizeState's Euler angles (asinf, atan2f,
+# docs/FIRMWARE.md §18); atan2f also for Mellinger's yaw from a setpoint quaternion (quat2rpy).
 acosf = _float_function("acosf")
-atan2f = _libm.atan2f
-atan2f.restype = ctypes.c_float
-atan2f.argtypes = [ctypes.c_float, ctypes.c_float]
+asinf = _float_function("asinf")
+atan2f = _float_function2("atan2f")
 
 
 def bits(x: float) -> int:
