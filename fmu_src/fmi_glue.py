@@ -532,8 +532,9 @@ def _model_classes(slave: type) -> dict[str, type]:
 
 
 def _attributes(obj: object) -> dict[str, Any]:
+    slotted = any("__slots__" in cls.__dict__ for cls in type(obj).__mro__ if cls is not object)
     slots = [name for cls in type(obj).__mro__ for name in cls.__dict__.get("__slots__", ())]
-    names = slots if slots else list(vars(obj))
+    names = slots if slotted else list(vars(obj))
     return {name: getattr(obj, name) for name in names if hasattr(obj, name)}
 
 

@@ -26,92 +26,107 @@ _NAN = f32("nan")
 _CACHE_LIMIT = 1 << 17
 
 
+# the cubic law's constants, as gcc folds them (CubicCompensation builds them once): one float32 array
+(
+    K_C0, K_THRUST_MIN, K_THRUST_MAX, K_3C3, K_P, K_R, K_PPP, K_C2C1, K_6C3C3, K_RP3, K_V_MIN, K_FULL,
+    K_ZERO,
+) = range(13)  # fmt: skip
+K_FIELDS = 13
+
+
+def cubic_constants(propellers: str) -> np.ndarray:
+    c0, c1, c2, c3, thrust_min, thrust_max = (f32(v) for v in PROPELLERS[propellers])
+    k = np.zeros(K_FIELDS, dtype=np.float32)
+    k[K_C0], k[K_THRUST_MIN], k[K_THRUST_MAX] = c0, thrust_min, thrust_max
+    k_3c3 = f32(3.0) * c3
+    p = (-c2) / k_3c3
+    r = c1 / k_3c3
+    rp = r - (p * p)
+    k[K_3C3], k[K_P], k[K_R], k[K_PPP] = k_3c3, p, r, (p * p) * p
+    k[K_C2C1], k[K_6C3C3], k[K_RP3] = c2 * c1, (f32(6.0) * c3) * c3, (rp * rp) * rp
+    k[K_V_MIN], k[K_FULL] = 2.0, 65535.0
+    return k
+
+
+def cubic_motor_voltage(k, cmd):  # noqa: ANN001, ANN201 - a kernel
+    """(u, True) with thrust(u) = cmd/65535 * THRUST_MAX, or (0, False) below THRUST_MIN (motor off)."""
+    thrust = (cmd / k[K_FULL]) * k[K_THRUST_MAX]
+    if thrust < k[K_THRUST_MIN]:
+        return k[K_ZERO], False
+    q = k[K_PPP] + ((k[K_C2C1] - (k[K_3C3] * (k[K_C0] - thrust))) / k[K_6C3C3])
+    radicand = (q * q) + k[K_RP3]
+    # sqrtf is one correctly rounded sqrtss; the double sqrt rounded to float32 is the same value
+    s = f32(math.sqrt(radicand)) if radicand >= k[K_ZERO] else _NAN
+    return (f32(cbrtf(q + s)) + f32(cbrtf(q - s))) + k[K_P], True
+
+
+def cubic_compensate(k, u, on, supply_voltage):  # noqa: ANN001, ANN201 - a kernel
+    """The compensated float PWM from the motor voltage u of cubic_motor_voltage."""
+    if supply_voltage < k[K_V_MIN] or not on:
+        return k[K_ZERO]
+    return k[K_FULL] * (u / supply_voltage)
+
+
+QUAD_A = f32(-0.0006239)
+QUAD_B = f32(0.088)
+QUAD_V_MIN = f32(2.0)
+QUAD_65536 = f32(65536.0)
+QUAD_60 = f32(60.0)
+QUAD_FULL = f32(65535.0)
+
+
+def quadratic_motor_voltage(cmd):  # noqa: ANN001, ANN201 - a kernel
+    thrust_g = (cmd / QUAD_65536) * QUAD_60
+    return ((QUAD_A * thrust_g) * thrust_g) + (QUAD_B * thrust_g)
+
+
+def quadratic_compensate(cmd, v_req, supply_voltage):  # noqa: ANN001, ANN201 - a kernel
+    if supply_voltage < QUAD_V_MIN:
+        return cmd
+    return QUAD_FULL * (v_req / supply_voltage)
+
+
 class CubicCompensation:
-    """2025.09+ law, float32, with the constants folded as gcc folds them.
+    """2025.09+ law, float32, with the constants folded as gcc folds them (the kernels above).
 
     The motor voltage u solved from the cubic depends on the command alone, so it is memoised per integer
     command (an exact shortcut: the same float32 operations run once per distinct command)."""
 
-    __slots__ = (
-        "c0", "thrust_min", "thrust_max", "k_3c3", "p", "r", "k_ppp", "k_c2c1", "k_6c3c3", "k_rp3",
-        "v_min", "full", "zero", "_volts",
-    )  # fmt: skip
+    __slots__ = ("k", "_volts")
 
     def __init__(self, propellers: str) -> None:
-        self.v_min = f32(2.0)
-        self.full = f32(65535.0)
-        self.zero = f32(0.0)
-        c0, c1, c2, c3, thrust_min, thrust_max = (f32(v) for v in PROPELLERS[propellers])
-        self.c0 = c0
-        self.thrust_min = thrust_min
-        self.thrust_max = thrust_max
-        self.k_3c3 = f32(3.0) * c3
-        self.p = (-c2) / self.k_3c3
-        self.r = c1 / self.k_3c3
-        self.k_ppp = (self.p * self.p) * self.p
-        self.k_c2c1 = c2 * c1
-        self.k_6c3c3 = (f32(6.0) * c3) * c3
-        rp = self.r - (self.p * self.p)
-        self.k_rp3 = (rp * rp) * rp
+        self.k = cubic_constants(propellers)
         self._volts: dict[int, object] = {}
 
-    def motor_voltage(self, ithrust):
-        """The voltage u with thrust(u) = cmd/65535 * THRUST_MAX, or None below THRUST_MIN (motor off)."""
-        thrust = (ithrust / self.full) * self.thrust_max
-        if thrust < self.thrust_min:
-            return None
-        q = self.k_ppp + ((self.k_c2c1 - (self.k_3c3 * (self.c0 - thrust))) / self.k_6c3c3)
-        radicand = (q * q) + self.k_rp3
-        # sqrtf is one correctly rounded sqrtss; the double sqrt rounded to float32 is the same value.
-        s = f32(math.sqrt(radicand)) if radicand >= 0 else _NAN
-        # Two float32 values summed in double and rounded once equal the float32 sum.
-        return f32(cbrtf(q + s) + cbrtf(q - s)) + self.p
-
-    def motors_compensate_battery_voltage(self, ithrust: int, supply_voltage):
+    def motors_compensate_battery_voltage(self, ithrust: int, supply_voltage):  # noqa: ANN001, ANN201
         """The int32 mixer value (converted to float as the caller does) -> compensated float PWM."""
-        if supply_voltage < self.v_min:
-            return self.zero
         volts = self._volts
         if ithrust in volts:
-            u = volts[ithrust]
+            u, on = volts[ithrust]
         else:
             if len(volts) > _CACHE_LIMIT:
                 volts.clear()
-            u = volts[ithrust] = self.motor_voltage(f32(ithrust))
-        if u is None:
-            return self.zero
-        return self.full * (u / supply_voltage)
+            u, on = volts[ithrust] = cubic_motor_voltage(self.k, f32(ithrust))
+        return cubic_compensate(self.k, u, on, supply_voltage)
 
 
 class QuadraticCompensation:
     """Up to 2025.02 (2023.11), float32; the required voltage is memoised per integer command."""
 
-    __slots__ = ("a", "b", "v_min", "k65536", "k60", "full", "_volts")
+    __slots__ = ("_volts",)
 
     def __init__(self) -> None:
-        self.a = f32(-0.0006239)
-        self.b = f32(0.088)
-        self.v_min = f32(2.0)
-        self.k65536 = f32(65536.0)
-        self.k60 = f32(60.0)
-        self.full = f32(65535.0)
         self._volts: dict[int, object] = {}
 
-    def motor_voltage(self, ithrust):
-        thrust_g = (ithrust / self.k65536) * self.k60
-        return ((self.a * thrust_g) * thrust_g) + (self.b * thrust_g)
-
-    def motors_compensate_battery_voltage(self, ithrust: int, supply_voltage):
-        if supply_voltage < self.v_min:
-            return f32(ithrust)
+    def motors_compensate_battery_voltage(self, ithrust: int, supply_voltage):  # noqa: ANN001, ANN201
         volts = self._volts
         if ithrust in volts:
             v_req = volts[ithrust]
         else:
             if len(volts) > _CACHE_LIMIT:
                 volts.clear()
-            v_req = volts[ithrust] = self.motor_voltage(f32(ithrust))
-        return self.full * (v_req / supply_voltage)
+            v_req = volts[ithrust] = quadratic_motor_voltage(f32(ithrust))
+        return quadratic_compensate(f32(ithrust), v_req, supply_voltage)
 
 
 class SeedCompensation:

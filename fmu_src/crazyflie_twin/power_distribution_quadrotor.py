@@ -18,59 +18,69 @@ import numpy as np
 INT32_MIN = -(2**31)
 UINT16_MAX = 65535
 IDLE_THRUST = 0
+HALVING = np.float32(2.0)
 
 
-def trunc_int32(value) -> int:
+def trunc_int32(value):  # noqa: ANN001, ANN201 - a kernel
     """C's float -> int32 conversion on x86 (cvttss2si): toward zero, NaN and overflow give INT32_MIN."""
-    try:
-        out = int(value)
-    except (ValueError, OverflowError):
+    if not (-2147483648.0 <= value < 2147483648.0):  # NaN fails both comparisons
         return INT32_MIN
-    return out if -(2**31) <= out < 2**31 else INT32_MIN
+    return int(value)
+
+
+def to_int32_4(v1, v2, v3, v4):  # noqa: ANN001, ANN201 - a kernel
+    """Four floats to ints as the twin converts a lane's four motors: truncation when all four are finite
+    (|value| < 2^18 there), else trunc_int32 on all four."""
+    if math.isfinite(v1) and math.isfinite(v2) and math.isfinite(v3) and math.isfinite(v4):
+        return int(v1), int(v2), int(v3), int(v4)
+    return trunc_int32(v1), trunc_int32(v2), trunc_int32(v3), trunc_int32(v4)
+
+
+def power_distribution_legacy(roll, pitch, yaw, thrust):  # noqa: ANN001, ANN201 - a kernel
+    """powerDistributionLegacy: the int16 roll, pitch, yaw and the float thrust -> the four int32 motor
+    values (roll and pitch halved in float and truncated, each motor summed left to right)."""
+    r = np.float32(int(np.float32(roll) / HALVING))
+    p = np.float32(int(np.float32(pitch) / HALVING))
+    y = np.float32(yaw)
+    t = thrust
+    return to_int32_4(((t - r) + p) + y, ((t - r) - p) - y, ((t + r) - p) + y, ((t + r) + p) - y)
+
+
+def power_distribution_cap_4(b1, b2, b3, b4):  # noqa: ANN001, ANN201 - a kernel
+    """powerDistributionCap: uniform reduction of the excess over UINT16_MAX, then the idle clamp;
+    (m1, m2, m3, m4, capped)."""
+    highest = 0
+    for v in (b1, b2, b3, b4):
+        if v > highest:
+            highest = v
+    reduction = highest - UINT16_MAX if highest > UINT16_MAX else 0
+    m1, m2, m3, m4 = b1 - reduction, b2 - reduction, b3 - reduction, b4 - reduction
+    return (
+        IDLE_THRUST if m1 < IDLE_THRUST else m1,
+        IDLE_THRUST if m2 < IDLE_THRUST else m2,
+        IDLE_THRUST if m3 < IDLE_THRUST else m3,
+        IDLE_THRUST if m4 < IDLE_THRUST else m4,
+        highest > UINT16_MAX,
+    )
 
 
 class LegacyMixer:
-    """powerDistributionLegacy with the int16 -> float conversions of the last command cached (they only
-    change on attitude ticks)."""
+    """powerDistributionLegacy on control_t, for the scalar stabilizer (the kernel above)."""
 
-    __slots__ = ("_key", "_r", "_p", "_y")
+    __slots__ = ()
 
-    def __init__(self) -> None:
-        self._key = None
-        self._r = self._p = self._y = np.float32(0.0)
-
-    def power_distribution_legacy(self, control, motor_thrust_uncapped: list) -> None:
-        key = (control.roll, control.pitch, control.yaw)
-        if key != self._key:
-            half = np.float32(2.0)
-            self._r = np.float32(int(np.float32(control.roll) / half))
-            self._p = np.float32(int(np.float32(control.pitch) / half))
-            self._y = np.float32(control.yaw)
-            self._key = key
-        r, p, y = self._r, self._p, self._y
-        t = control.thrust
-        m1, m2, m3, m4 = ((t - r) + p) + y, ((t - r) - p) - y, ((t + r) - p) + y, ((t + r) + p) - y
-        try:  # |value| < 2^18 whenever the thrust is finite: int() is the int32 truncation
-            motor_thrust_uncapped[0] = int(m1)
-            motor_thrust_uncapped[1] = int(m2)
-            motor_thrust_uncapped[2] = int(m3)
-            motor_thrust_uncapped[3] = int(m4)
-        except (ValueError, OverflowError):
-            for i, value in enumerate((m1, m2, m3, m4)):
-                motor_thrust_uncapped[i] = trunc_int32(value)
+    def power_distribution_legacy(self, control, motor_thrust_uncapped: list) -> None:  # noqa: ANN001
+        motor_thrust_uncapped[:] = power_distribution_legacy(
+            control.roll, control.pitch, control.yaw, control.thrust
+        )
 
 
 def power_distribution_cap(motor_thrust_bat_comp_uncapped: list, motor_pwm: list) -> bool:
     """Uniform reduction of the excess over UINT16_MAX, then the idle clamp; returns whether it capped."""
-    highest = 0
-    for v in motor_thrust_bat_comp_uncapped:
-        if v > highest:
-            highest = v
-    reduction = highest - UINT16_MAX if highest > UINT16_MAX else 0
-    for i, v in enumerate(motor_thrust_bat_comp_uncapped):
-        t = v - reduction
-        motor_pwm[i] = IDLE_THRUST if t < IDLE_THRUST else t
-    return highest > UINT16_MAX
+    b1, b2, b3, b4 = motor_thrust_bat_comp_uncapped
+    m1, m2, m3, m4, capped = power_distribution_cap_4(b1, b2, b3, b4)
+    motor_pwm[:] = (m1, m2, m3, m4)
+    return capped
 
 
 def power_distribution_seed(control, motor_thrust_uncapped: list) -> None:

@@ -20,8 +20,10 @@ from crazyflie_plant import battery, effects, ground, kernels, rigid_body, rotor
 from crazyflie_twin import attitude_pid_controller as twin_attitude
 from crazyflie_twin import controller_pid as twin_controller
 from crazyflie_twin import filter as twin_filter
+from crazyflie_twin import motors as twin_motors
 from crazyflie_twin import pid as twin_pid
 from crazyflie_twin import position_controller_pid as twin_position
+from crazyflie_twin import power_distribution_quadrotor as twin_mixer
 
 _OPTIONS = {"nogil": True, "cache": False, "fastmath": False, "error_model": "numpy"}
 
@@ -76,6 +78,9 @@ def _twin_kernels() -> dict[str, Callable]:
         twin_position.position_controller_reset_all_pid, twin_position.position_controller_reset_all_filters,
         twin_controller.cap_angle, twin_controller.controller_pid_reinitialize,
         twin_controller.controller_pid_reset_2023, twin_controller.controller_pid,
+        twin_mixer.trunc_int32, twin_mixer.to_int32_4, twin_mixer.power_distribution_legacy,
+        twin_mixer.power_distribution_cap_4, twin_motors.cubic_motor_voltage, twin_motors.cubic_compensate,
+        twin_motors.quadratic_motor_voltage, twin_motors.quadratic_compensate,
     )  # fmt: skip
     done: dict[str, Callable] = {}
     for func in order:
@@ -96,11 +101,15 @@ _cubic_speed = LAWS["cubic_speed"]
 _ocv_ir_voltage = LAWS["ocv_ir_voltage"]
 _shaft_power = LAWS["shaft_power"]
 TWIN = _twin_kernels()
-_pid_update = TWIN["pid_update"]
-_pid_reset = TWIN["pid_reset"]
 _lpf2p_apply = TWIN["lpf2p_apply"]
-_lpf2p_clear = TWIN["lpf2p_clear"]
 _controller_pid = TWIN["controller_pid"]
+_legacy_mix = TWIN["power_distribution_legacy"]
+_to_int32_4 = TWIN["to_int32_4"]
+_cap_4 = TWIN["power_distribution_cap_4"]
+_cubic_motor_voltage = TWIN["cubic_motor_voltage"]
+_cubic_compensate = TWIN["cubic_compensate"]
+_quadratic_motor_voltage = TWIN["quadratic_motor_voltage"]
+_quadratic_compensate = TWIN["quadratic_compensate"]
 _rk4_substep = PLANT["rk4_substep"]
 _seed_substep = PLANT["seed_substep"]
 _effects_substep = PLANT["effects_substep"]
@@ -222,35 +231,10 @@ def effects_lanes(effects, body, structure, y, on_ground, speeds, dt, weight, ha
 
 
 @numba.njit(**_OPTIONS)
-def pid_lanes(pids, desired, measured, is_yaw_angle, update_error, mask, out):  # noqa: ANN001, ANN201
-    """pid.pid_update on the lanes of mask (the others keep their state and get no output).
-
-    pids (N, pid.PID_FIELDS): one PidObject per lane; desired, measured, out (N,) in the pids' type."""
-    for i in range(pids.shape[0]):
-        if mask[i]:
-            out[i] = _pid_update(pids[i], desired[i], measured[i], is_yaw_angle, update_error)
-
-
-@numba.njit(**_OPTIONS)
-def pid_reset_lanes(pids, actual, mask):  # noqa: ANN001, ANN201 - compiled
-    """pid.pid_reset on the lanes of mask; actual (N,)."""
-    for i in range(pids.shape[0]):
-        if mask[i]:
-            _pid_reset(pids[i], actual[i])
-
-
-@numba.njit(**_OPTIONS)
 def lpf2p_lanes(filters, offset, samples, out):  # noqa: ANN001, ANN201 - compiled
     """filter.lpf2p_apply on every lane; filters (N, K) holding the filter at offset, samples, out (N,)."""
     for i in range(filters.shape[0]):
         out[i] = _lpf2p_apply(filters[i], offset, samples[i])
-
-
-@numba.njit(**_OPTIONS)
-def lpf2p_clear_lanes(filters, offset, mask):  # noqa: ANN001, ANN201 - compiled
-    for i in range(filters.shape[0]):
-        if mask[i]:
-            _lpf2p_clear(filters[i], offset)
 
 
 @numba.njit(**_OPTIONS)
@@ -263,6 +247,33 @@ def controller_lanes(pids, c, pc, ci, pf, sp, spm, st, gyro, step):  # noqa: ANN
         q = gyro[i, 1]
         r = gyro[i, 2]
         _controller_pid(pids[i], c[i], pc[i], ci[i], pf, sp[i], spm[i], st[i], p, q, r, step)
+
+
+@numba.njit(**_OPTIONS)
+def _compensate(cmd, v, cubic, k):  # noqa: ANN001, ANN202 - compiled
+    c = np.float32(cmd)
+    if cubic:
+        u, on = _cubic_motor_voltage(k, c)
+        return _cubic_compensate(k, u, on, v)
+    return _quadratic_compensate(c, _quadratic_motor_voltage(c), v)
+
+
+@numba.njit(**_OPTIONS)
+def motors_lanes(roll, pitch, yaw, thrust, v, cubic, k, u, m, capped):  # noqa: ANN001, ANN201 - compiled
+    """controlMotors per lane: the legacy mixer, the battery compensation (cubic with the constants k, or
+    quadratic), the int32 conversion and the cap (power_distribution_quadrotor.py, motors.py kernels).
+    roll, pitch, yaw (N,) int64, thrust and v (N,) float32; u, m (N, 4) int64 and capped (N,) bool out."""
+    for i in range(roll.shape[0]):
+        u1, u2, u3, u4 = _legacy_mix(roll[i], pitch[i], yaw[i], thrust[i])
+        u[i, 0], u[i, 1], u[i, 2], u[i, 3] = u1, u2, u3, u4
+        vi = v[i]
+        b1, b2, b3, b4 = _to_int32_4(
+            _compensate(u1, vi, cubic, k), _compensate(u2, vi, cubic, k),
+            _compensate(u3, vi, cubic, k), _compensate(u4, vi, cubic, k),
+        )  # fmt: skip
+        m1, m2, m3, m4, cap = _cap_4(b1, b2, b3, b4)
+        m[i, 0], m[i, 1], m[i, 2], m[i, 3] = m1, m2, m3, m4
+        capped[i] = cap
 
 
 def warm_up() -> None:
@@ -280,16 +291,18 @@ def warm_up() -> None:
                 np.ones((1, 3, n)), 0.001, lag, True, np.zeros((3, n)),
             )  # fmt: skip
     for dtype in (np.float32, np.float64):
-        pids = np.zeros((n, twin_pid.PID_FIELDS), dtype=dtype)
+        filters = np.zeros((n, twin_pid.PID_FIELDS), dtype=dtype)
         v = np.zeros(n, dtype=dtype)
-        yes = np.ones(n, dtype=bool)
-        for flags in ((False, True), (True, True), (False, False)):
-            pid_lanes(pids, v, v, flags[0], flags[1], yes, v)
-        pid_reset_lanes(pids, v, yes)
-        lpf2p_lanes(pids, twin_pid.PID_LPF, v, v)
-        lpf2p_clear_lanes(pids, twin_pid.PID_LPF, yes)
+        lpf2p_lanes(filters, 0, v, v)
     from crazyflie_twin.profiles import PROFILES
 
+    for cubic in (False, True):
+        zi = np.zeros(n, dtype=np.int64)
+        f = np.ones(n, dtype=np.float32)
+        k = tuple(twin_motors.cubic_constants("2.1+"))
+        motors_lanes(
+            zi, zi, zi, f, f, cubic, k, np.zeros((n, 4), np.int64), np.zeros((n, 4), np.int64), zi > 0
+        )
     for profile in PROFILES.values():
         ctl = twin_controller.ControllerPid(profile)
         g = np.zeros((n, 3), dtype=ctl.c.dtype)

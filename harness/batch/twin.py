@@ -1,17 +1,13 @@
-"""The firmware twin over N lanes: crazyflie_twin.stabilizer.Stabilizer's tick on arrays, one release.
+"""The firmware twin over N lanes: crazyflie_twin.stabilizer.Stabilizer's tick, one release.
 
-Each block follows its scalar module (sensors, controller_pid, position_controller_pid,
-attitude_pid_controller, power_distribution_quadrotor, motors) operation for operation, in the profile's
-number type (float32 for the firmware releases, float64 for seed-simulink). What the scalar code decides with
-an `if` on a value decides here per lane with a mask: sp_active and the null setpoint, the 2026.08 mode-change
-reinitialisation, the zero-thrust resets, saturations, integrator clamps, the int16/uint16/int32 casts, the
-thrust cap and the battery compensation's branches. The 500/100 Hz gates depend on the tick counter only, and
-all lanes tick together, so they are plain `if`s. glibc's sinf/cosf/cbrtf come from harness.batch.vlibm.
-
-The PIDs and the low-pass filters are the scalar twin's own kernels (pid.py, filter.py), one array row per
-lane, run by harness.batch.compiled's lane loops. The rest (the gates, modes and resets of controller_pid,
-the body-frame rotation, the casts, the mixer and the battery laws) is still a second implementation over
-arrays; tests/batch/test_batch_bit_identity.py locks it to the scalar twin.
+The blocks are the scalar twin's own kernels, compiled (harness/batch/compiled.py) and run lane by lane: the
+gyro low-pass (filter.py), the PID controller (controller_pid.py with the attitude and position controllers
+and their PIDs), and the motor stage (power_distribution_quadrotor.py's mixer, int32 conversion and cap,
+motors.py's battery laws). Each lane holds its controller's arrays as rows (N, fields), built by the scalar
+ControllerPid itself. What stays here over arrays: the firmware-unit inputs (rounded to the profile's number
+type as Stabilizer.firmware_inputs does), the position-mode or null setpoint, the 2026.08 supply-voltage
+low-pass, and the seed-simulink profile's paths (its 116 Hz gyro block and its double-precision motor path),
+locked to the scalar twin by tests/batch/test_batch_bit_identity.py.
 """
 
 from __future__ import annotations
@@ -37,6 +33,7 @@ from crazyflie_twin.controller_pid import (
     profile_switches,
 )  # fmt: skip
 from crazyflie_twin.filter import new_lpf2p
+from crazyflie_twin.motors import K_FIELDS, cubic_constants
 from crazyflie_twin.params import check_parameters, parameter_defaults
 from crazyflie_twin.profiles import DEFAULT_PROPELLERS, PROPELLERS, get_profile
 from crazyflie_twin.stabilizer_types import (
@@ -60,9 +57,8 @@ from crazyflie_twin.stabilizer_types import (
     ST_Z,
 )  # fmt: skip
 
-from harness.batch.compiled import controller_lanes, lpf2p_lanes
+from harness.batch.compiled import controller_lanes, lpf2p_lanes, motors_lanes
 from harness.batch.lanes import Lanes
-from harness.batch.vlibm import vlibm
 
 RAD2DEG = 180.0 / math.pi
 INT16_MAX = 32767
@@ -75,26 +71,6 @@ VBAT_LPF_START = 4.2
 VBAT_LPF_GAIN = 0.01
 _MODES_POSITION = np.array(MODES_POSITION, dtype=np.int64)
 _MODES_NULL = np.array(MODES_NULL, dtype=np.int64)
-
-
-def trunc_int32(x: np.ndarray) -> np.ndarray:
-    """C's float -> int32 conversion on x86: toward zero; NaN and out-of-range give INT32_MIN."""
-    with np.errstate(invalid="ignore"):
-        t = np.trunc(x.astype(np.float64))
-        ok = (t >= -(2.0**31)) & (t < 2.0**31)
-        return np.where(ok, np.where(ok, t, 0.0).astype(np.int64), INT32_MIN)
-
-
-def c_int(x: np.ndarray) -> np.ndarray:
-    """(4, N) floats -> ints as the twin converts the four motors of a lane: Python's int() (truncation)
-    when all four are finite, else trunc_int32 on all four (the scalar code's fallback after int() raised)."""
-    finite = np.isfinite(x)
-    if finite.all():
-        return x.astype(np.int64)
-    lane_bad = ~finite.all(axis=0)
-    with np.errstate(invalid="ignore"):
-        plain = np.where(finite, x, 0).astype(np.int64)
-    return np.where(lane_bad, trunc_int32(x), plain)
 
 
 # Internal values the scalar Stabilizer exposes as attributes, by the same names (for recording and tests).
@@ -172,20 +148,12 @@ class BatchStabilizer(Lanes):
 
     def _compensation_constants(self, propellers: str) -> None:
         law = self.profile.battery_law
-        f32 = np.float32
-        if law == "cubic":
-            c0, c1, c2, c3, thrust_min, thrust_max = (f32(v) for v in PROPELLERS[propellers])
-            self.c_c0, self.c_tmin, self.c_tmax = c0, thrust_min, thrust_max
-            self.c_3c3 = f32(3.0) * c3
-            self.c_p = (-c2) / self.c_3c3
-            r = c1 / self.c_3c3
-            self.c_ppp = (self.c_p * self.c_p) * self.c_p
-            self.c_c2c1 = c2 * c1
-            self.c_6c3c3 = (f32(6.0) * c3) * c3
-            rp = r - (self.c_p * self.c_p)
-            self.c_rp3 = (rp * rp) * rp
-        elif law not in ("quadratic", "seed"):
+        if law not in ("cubic", "quadratic", "seed"):
             raise ValueError(f"unknown battery law {law!r}")
+        self._cubic = law == "cubic"
+        # the cubic law's folded constants, shared by every lane: a tuple, which Lanes.keep leaves whole
+        k = cubic_constants(propellers) if self._cubic else np.zeros(K_FIELDS, dtype=np.float32)
+        self._k = tuple(k)
 
     # ------------------------------------------------------------------ tick
     def tick(self, inputs: dict[str, np.ndarray]) -> None:
@@ -257,49 +225,24 @@ class BatchStabilizer(Lanes):
 
     # ------------------------------------------------------------------ motors
     def _control_motors(self, vbat: np.ndarray) -> None:
-        f32 = np.float32
-        half = f32(2.0)
-        r = np.trunc(self.control_roll.astype(f32) / half)
-        p = np.trunc(self.control_pitch.astype(f32) / half)
-        y = self.control_yaw.astype(f32)
-        t = self.control_thrust
-        # motors as rows (4, N): one operation per step of the formula for all four
-        u = np.stack((((t - r) + p) + y, ((t - r) - p) - y, ((t + r) - p) + y, ((t + r) + p) - y))
+        """controlMotors: the supply-voltage low-pass (2026.08, as Stabilizer._battery_voltage), then the
+        compiled mixer, battery law and cap of the scalar twin (motors_lanes)."""
         if self.profile.vbat_lpf:
             sv = self.vbat_filtered
-            sv = sv + (f32(VBAT_LPF_GAIN) * (vbat - sv))
+            sv = sv + (np.float32(VBAT_LPF_GAIN) * (vbat - sv))
             self.vbat_filtered = sv
             v = sv
         else:
             v = vbat
-        ui = c_int(u)
-        self.u = ui.T
-        with np.errstate(all="ignore"):
-            comp = self._cubic if self.profile.battery_law == "cubic" else self._quadratic
-            bc = c_int(comp(ui.astype(f32), v))
-        highest = np.maximum(bc.max(axis=0), 0)
-        reduction = np.where(highest > UINT16_MAX, highest - UINT16_MAX, 0)
-        t = bc - reduction
-        self.m = np.where(t < 0, 0, t).T
-        self.capped = highest > UINT16_MAX
-
-    @staticmethod
-    def _quadratic(cmd: np.ndarray, v: np.ndarray) -> np.ndarray:
-        f32 = np.float32
-        thrust_g = (cmd / f32(65536.0)) * f32(60.0)
-        v_req = ((f32(-0.0006239) * thrust_g) * thrust_g) + (f32(0.088) * thrust_g)
-        return np.where(v < f32(2.0), cmd, f32(65535.0) * (v_req / v))
-
-    def _cubic(self, cmd: np.ndarray, v: np.ndarray) -> np.ndarray:
-        f32 = np.float32
-        lm = vlibm()
-        thrust = (cmd / f32(65535.0)) * self.c_tmax
-        q = self.c_ppp + ((self.c_c2c1 - (self.c_3c3 * (self.c_c0 - thrust))) / self.c_6c3c3)
-        radicand = (q * q) + self.c_rp3
-        s = np.sqrt(radicand)  # NaN for a negative radicand, as the scalar twin's
-        u = (lm.cbrtf(q + s) + lm.cbrtf(q - s)) + self.c_p
-        out = f32(65535.0) * (u / v)
-        return np.where((v < f32(2.0)) | (thrust < self.c_tmin), f32(0.0), out)
+        n = self.ci.shape[0]
+        self.u = np.empty((n, 4), dtype=np.int64)
+        self.m = np.empty((n, 4), dtype=np.int64)
+        self.capped = np.empty(n, dtype=bool)
+        motors_lanes(
+            np.ascontiguousarray(self.control_roll), np.ascontiguousarray(self.control_pitch),
+            np.ascontiguousarray(self.control_yaw), np.ascontiguousarray(self.control_thrust),
+            np.ascontiguousarray(v, dtype=np.float32), self._cubic, self._k, self.u, self.m, self.capped,
+        )  # fmt: skip
 
     def _control_motors_seed(self, step: int, vbat: np.ndarray) -> None:
         if (step - self.profile.phase_offset) % ATTITUDE_DIVIDER == 0:

@@ -31,7 +31,7 @@ def test_no_fma_in_the_compiled_plant() -> None:
 
 def test_no_fma_in_the_compiled_twin() -> None:
     compiled.warm_up()
-    loops = ("pid_lanes", "pid_reset_lanes", "lpf2p_lanes", "lpf2p_clear_lanes")
+    loops = ("lpf2p_lanes", "controller_lanes", "motors_lanes")
     counts = {name: _fma_count(getattr(compiled, name)) for name in loops}
     counts.update({name: _fma_count(f) for name, f in compiled.TWIN.items()})
     assert not any(counts.values()), counts
@@ -60,14 +60,22 @@ def test_the_lanes_run_the_scalar_models_own_code() -> None:
     }  # fmt: skip
     for name, func in laws.items():
         assert compiled.LAWS[name].py_func.__code__ is func.__code__, name
-    from crazyflie_twin import filter as twin_filter
-    from crazyflie_twin import pid as twin_pid
+    from crazyflie_twin import (
+        attitude_pid_controller,
+        controller_pid,
+        filter,
+        motors,
+        pid,
+        position_controller_pid,
+        power_distribution_quadrotor,
+    )  # fmt: skip
 
-    twin = {
-        "pid_update": twin_pid.pid_update, "pid_reset": twin_pid.pid_reset, "constrain": twin_pid.constrain,
-        "wrap180": twin_pid.wrap180, "lpf2p_apply": twin_filter.lpf2p_apply,
-        "lpf2p_clear": twin_filter.lpf2p_clear,
-    }  # fmt: skip
+    modules = (
+        pid, filter, attitude_pid_controller, position_controller_pid, controller_pid,
+        power_distribution_quadrotor, motors,
+    )  # fmt: skip
+    twin = {name: getattr(m, name) for m in modules for name in compiled.TWIN if hasattr(m, name)}
+    assert sorted(twin) == sorted(compiled.TWIN)  # every compiled twin kernel found in a twin module
     for name, func in twin.items():
         assert compiled.TWIN[name].py_func.__code__ is func.__code__, name
 

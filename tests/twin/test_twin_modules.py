@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import twin_vectors  # noqa: F401  (puts fmu_src on the path for a plain checkout)
 from crazyflie_twin import libm
+from crazyflie_twin import motors as M
 from crazyflie_twin import pid as P
 from crazyflie_twin.attitude_pid_controller import saturate_signed_int16
 from crazyflie_twin.controller_pid import cap_angle
@@ -209,11 +210,11 @@ def test_cubic_battery_law_switches_the_motor_off_below_thrust_min_and_2_volts()
 
 
 def test_cubic_folded_constants_have_the_spec_bits() -> None:
-    comp = CubicCompensation("2.1+")
+    k = CubicCompensation("2.1+").k
     got = {
-        "c0": bits(comp.c0), "THRUST_MIN": bits(comp.thrust_min), "0.12f": bits(comp.thrust_max),
-        "K_3c3": bits(comp.k_3c3), "p": bits(comp.p), "r": bits(comp.r), "K_ppp": bits(comp.k_ppp),
-        "K_c2c1": bits(comp.k_c2c1), "K_6c3c3": bits(comp.k_6c3c3), "K_rp3": bits(comp.k_rp3),
+        "c0": bits(k[M.K_C0]), "THRUST_MIN": bits(k[M.K_THRUST_MIN]), "0.12f": bits(k[M.K_THRUST_MAX]),
+        "K_3c3": bits(k[M.K_3C3]), "p": bits(k[M.K_P]), "r": bits(k[M.K_R]), "K_ppp": bits(k[M.K_PPP]),
+        "K_c2c1": bits(k[M.K_C2C1]), "K_6c3c3": bits(k[M.K_6C3C3]), "K_rp3": bits(k[M.K_RP3]),
     }  # fmt: skip
     assert got == {
         "c0": 0xBCCAE0C4, "THRUST_MIN": 0x3C5200D2, "0.12f": 0x3DF5C28F, "K_3c3": 0x3CA68BDF,
