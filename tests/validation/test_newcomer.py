@@ -322,7 +322,8 @@ def test_the_batched_sweep_counts_whole_flights():
     out = io.StringIO()
     meter = SweepProgress(10, 0, enabled=True, stream=out)
     meter.in_flight(2.5)
-    assert "(+2 flown in running batches)" in out.getvalue() and "2.5" not in out.getvalue()
+    # whole flights only; the line's rate and ETA are wall-clock figures that may hold any digits
+    assert "(+2 flown in running batches)" in out.getvalue() and "+2.5" not in out.getvalue()
 
 
 # 13 ------------------------------------------------------------------------------------------------------
