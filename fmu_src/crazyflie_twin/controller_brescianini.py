@@ -115,7 +115,7 @@ CONSTANTS = {
 }
 
 # the statics' initialisers (double literals converted to float)
-_DEFAULTS = {
+DEFAULTS = {
     G_TAU_XY: 0.3,
     G_ZETA_XY: 0.85,
     G_TAU_Z: 0.3,
@@ -151,7 +151,7 @@ def default_gains(release: str) -> np.ndarray:
     """The file-static defaults and the release's CF_MASS as a float32 gains array."""
     variant(release)
     g = np.zeros(GAIN_FIELDS, dtype=np.float32)
-    for i, value in _DEFAULTS.items():
+    for i, value in DEFAULTS.items():
         g[i] = f32(value)
     g[G_CF_MASS] = CF_MASS[release]
     return g

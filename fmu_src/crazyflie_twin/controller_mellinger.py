@@ -132,7 +132,7 @@ PARAMETERS = {
 }
 
 # the initialiser of g_self (double literals converted to float); mass is the release's CF_MASS
-_DEFAULTS = {
+DEFAULTS = {
     G_MASS_THRUST: 132000.0,
     G_KP_XY: 0.4,
     G_KD_XY: 0.2,
@@ -201,7 +201,7 @@ def default_gains(release: str) -> np.ndarray:
     variant(release)
     g = np.zeros(GAIN_FIELDS, dtype=np.float32)
     g[G_MASS] = CF_MASS[release]
-    for i, value in _DEFAULTS.items():
+    for i, value in DEFAULTS.items():
         g[i] = f32(value)
     return g
 

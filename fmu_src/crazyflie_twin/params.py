@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import controller_brescianini, controller_mellinger
+from .platform_defaults import CF_MASS_2023, CF_MASS_2026
 from .profiles import get_profile
 
 
@@ -80,6 +82,25 @@ _BASE: list[ParamSpec] = [
     ParamSpec("posCtlPid.zVelMax", 1.0, "z velocity limit before the 1.1 overhead, m/s"),
 ]
 
+
+def _controller_group(module, what: str) -> list[ParamSpec]:  # noqa: ANN001 - a controller module
+    """A full-state controller's firmware parameters (ctrlMel, ctrlAtt) with the file's initialisers."""
+    out = []
+    for name, index in module.PARAMETERS.items():
+        if name == "ctrlMel.mass":
+            default = CF_MASS_2023  # the release's CF_MASS: 2026.08 overrides it in parameter_defaults
+        else:
+            default = module.DEFAULTS[index]
+        out.append(ParamSpec(name, default, f"{what} {name.split('.')[1]}"))
+    return out
+
+
+# The Mellinger (ctrlMel) and Brescianini (ctrlAtt) gains: they act when stabilizer.controller selects them
+_BASE += _controller_group(controller_mellinger, "Mellinger controller (controller_mellinger.c):")
+_BASE += _controller_group(controller_brescianini, "Brescianini controller (controller_brescianini.c):")
+# release-specific defaults of parameters that follow a build constant
+_RELEASE_DEFAULTS = {"2026.08": {"ctrlMel.mass": CF_MASS_2026}}
+
 PARAMETERS: dict[str, ParamSpec] = {p.name: p for p in _BASE}
 PARAMETER_NAMES: tuple[str, ...] = tuple(PARAMETERS)
 
@@ -98,6 +119,7 @@ PARAM_UNITS: dict[str, str] = {p.name: _unit(p) for p in _BASE if not p.is_uint1
 def parameter_defaults(release: str) -> dict[str, float]:
     """Every parameter name with its default for the release (or profile) name."""
     values = {p.name: p.default for p in _BASE}
+    values.update(_RELEASE_DEFAULTS.get(release, {}))
     values.update(get_profile(release).parameter_overrides)
     return values
 

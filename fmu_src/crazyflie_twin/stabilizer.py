@@ -17,12 +17,23 @@ from __future__ import annotations
 import copy
 import math
 
+import numpy as np
+
 from .commander import COMMANDER_PRIORITY_HIGHLEVEL, Commander
 from .commander_types import FullSetpoint
-from .controller_pid import ATTITUDE_RATE, ControllerPid, rate_do_execute
+from .controller_full_state import BRESCIANINI, FULL_STATE, PID, FullStateControllers, resolve_controller
+from .controller_pid import (
+    ATTITUDE_RATE,
+    CONTROL_PITCH,
+    CONTROL_ROLL,
+    CONTROL_YAW,
+    ControllerPid,
+    rate_do_execute,
+)
 from .motors import make_compensation
 from .params import PARAMETERS, check_parameters, parameter_defaults
 from .pid import GAINS
+from .platform_defaults import cf_mass
 from .power_distribution_quadrotor import (
     LegacyMixer,
     power_distribution_cap,
@@ -69,8 +80,9 @@ _COMMANDER_ATTRS = ("commander", "supervisor", "_hl_setpoint", "acc_x", "acc_y",
 _STATE_ATTRS = (
     "_controller", "_gyro_filter", "_control", "_setpoint", "_state", "_sensors", "_mixer",
     "_step", "_next_index", "_sp_mode_active", "_vbat_filtered", "_vbat_used", "_u", "_bc", "_m", "_pwm",
-    "_capped",
+    "_capped", "_full", "_controller_type", "_active",
 )  # fmt: skip
+CONTROLLER_PARAM = "stabilizer.controller"
 
 
 class Stabilizer:
@@ -82,16 +94,21 @@ class Stabilizer:
         release: str = DEFAULT_RELEASE,
         propellers: str = DEFAULT_PROPELLERS,
         params: dict[str, float] | None = None,
+        controller: int | str | None = None,
     ) -> None:
         self.profile = get_profile(release)
         check_propellers(propellers)
         self.release = release
         self.propellers = propellers
         values = parameter_defaults(release)
+        if release == "2026.08":  # CF_MASS follows the propeller set (the thrust upgrade kit is heavier)
+            values["ctrlMel.mass"] = cf_mass(release, propellers)
         if params:
             check_parameters(params)
             values.update({k: float(v) for k, v in params.items()})
         self._params = values
+        # stabilizer.controller: the number the firmware runs (0, auto, reads back as 1, the PID)
+        self._initial_controller = resolve_controller(release, controller)
         for name in INPUT_NAMES:
             setattr(self, name, INPUT_START.get(name, 0.0))
         # The commander path (docs/FIRMWARE.md §17.9): off by default, so the FMU's position-mode inputs
@@ -106,10 +123,22 @@ class Stabilizer:
     def params(self) -> dict[str, float]:
         return dict(self._params)
 
+    @property
+    def controller(self) -> int:
+        """stabilizer.controller as the firmware reads it back (the number of the running controller once a
+        tick has run; 0 selects the PID and reads 1)."""
+        return self._controller_type
+
     def set_param(self, name: str, value: float) -> None:
-        """Change one firmware parameter at run time, as the Crazyflie client would."""
+        """Change one firmware parameter at run time, as the Crazyflie client would. stabilizer.controller
+        takes effect at the start of the next tick (controllerInit), as stabilizerTask checks it."""
+        if name == CONTROLLER_PARAM:
+            self._controller_type = resolve_controller(self.release, value)
+            return
         check_parameters({name: value})
         self._params[name] = float(value)
+        if self._full.set_gain(name, value):
+            return
         group, field = name.split(".")
         ctl = self._controller
         if group in ("pid_attitude", "pid_rate"):
@@ -155,6 +184,10 @@ class Stabilizer:
         self.commander = Commander(self.release) if firmware else None
         self.supervisor = Supervisor(self.release) if firmware else None
         self._hl_setpoint = FullSetpoint(num)  # stabilizer.c's tempSetpoint
+        # Mellinger and Brescianini (firmware releases only): their arrays exist from boot, as their statics
+        self._full = FullStateControllers(self.release, self.propellers, self._params) if firmware else None
+        self._controller_type = self._initial_controller
+        self._active = PID  # stabilizerInit: controllerInit(AutoSelect); the first tick switches if asked
 
     # -- state ----------------------------------------------------------------------------------------------
 
@@ -205,8 +238,22 @@ class Stabilizer:
         self._next_index = max(end, start)
         return n
 
+    def _switch_controller(self) -> None:
+        """stabilizerTask's `controllerGetType() != controllerType` check: controllerInit of the new one."""
+        number = self._controller_type
+        if number == PID:
+            self._controller.controller_pid_init(self._params)
+            # control_t is one struct: the PID's first odd tick keeps the legacy members it finds there
+            ci, control = self._controller.ci, self._control
+            ci[CONTROL_ROLL], ci[CONTROL_PITCH], ci[CONTROL_YAW] = control.roll, control.pitch, control.yaw
+        else:
+            self._full.init(number)
+        self._active = number
+
     def tick(self) -> None:
         """One 1 kHz stabilizer pass with the current inputs."""
+        if self._controller_type != self._active:
+            self._switch_controller()
         step = self._step
         sensors = self._sensors
         state = self._state
@@ -225,8 +272,24 @@ class Stabilizer:
         vel = state.velocity
         vel.x, vel.y, vel.z = vx, vy, vz
 
+        full = self._full if self._active in FULL_STATE else None
+        if full is not None:
+            gyro = sensors.gyro
+            full.set_state(roll, pitch, yaw, x, y, z, vx, vy, vz)
+            full.set_sensors(gyro.x, gyro.y, gyro.z, self._acc())
+
         if self.use_commander:
             self._tick_commander(step, sensors, state, vbat)
+            return
+
+        if full is not None:
+            if self.sp_active:
+                full.set_position_setpoint(MODES_POSITION, xs, ys, zs, yaws)
+            else:
+                full.set_position_setpoint(MODES_NULL, 0, 0, 0, 0)
+            self._run_full(step)
+            self._control_motors(vbat)
+            self._step = step + 1
             return
 
         # commanderGetSetpoint: absolute position and yaw, or the null setpoint (every mode off, every field
@@ -298,7 +361,11 @@ class Stabilizer:
         if rpyt.position_reset_requested:  # alt-hold's first packet resets the position PIDs and filters
             rpyt.position_reset_requested = False
             self._controller.reset_position_pids()
-        self._controller.controller_pid(self._control, setpoint, sensors, state, step)
+        if self._active in FULL_STATE:
+            self._full.pack_setpoint(setpoint)
+            self._run_full(step)
+        else:
+            self._controller.controller_pid(self._control, setpoint, sensors, state, step)
         self._sp_mode_active = None  # the struct path wrote other modes into the controller's arrays
         run = sup.are_motors_allowed_to_run() if fw2026 else allowed
         if run:
@@ -339,10 +406,27 @@ class Stabilizer:
             return sv
         return vbat
 
+    def _acc(self) -> tuple:
+        num = self.profile.num
+        return num(self.acc_x), num(self.acc_y), num(self.acc_z)
+
+    def _run_full(self, step: int) -> None:
+        """Mellinger or Brescianini on the arrays; Mellinger's legacy members into control_t when written."""
+        full = self._full
+        with np.errstate(all="ignore"):  # NaN and inf follow IEEE rules, as in the firmware; no warnings
+            wrote = full.run(self._active, step)
+        if wrote:
+            control = self._control
+            control.roll, control.pitch, control.yaw, control.thrust = full.legacy()
+
     def _control_motors(self, vbat) -> None:
         u = self._u
         bc = self._bc
-        self._mixer.power_distribution_legacy(self._control, u)
+        if self._active == BRESCIANINI:  # controlModeForceTorque
+            with np.errstate(all="ignore"):
+                self._full.force_torque(u)
+        else:
+            self._mixer.power_distribution_legacy(self._control, u)
         v = self._battery_voltage(vbat)
         self._vbat_used = v
         comp = self._compensation.motors_compensate_battery_voltage

@@ -160,8 +160,13 @@ def _param_probe_inputs() -> list[dict]:
 
 
 @functools.cache
-def _default_run() -> list[dict]:
-    return tv.run_twin(Stabilizer(), _param_probe_inputs(), OUTPUTS)
+def _default_run(controller: int | None = None) -> list[dict]:
+    return tv.run_twin(Stabilizer(controller=controller), _param_probe_inputs(), OUTPUTS)
+
+
+def _controller_of(name: str) -> int | None:
+    """The controller a parameter acts in: Mellinger's ctrlMel, Brescianini's ctrlAtt, else the PID."""
+    return {"ctrlMel": 2, "ctrlAtt": 4}.get(name.split(".")[0])
 
 
 @pytest.mark.parametrize("name", PARAMETER_NAMES)
@@ -169,9 +174,15 @@ def test_every_parameter_changes_the_behaviour_at_construction_or_at_run_time(na
     inputs = _param_probe_inputs()
     default = parameter_defaults("2026.08")[name]
     value = 12345 if name.endswith(("thrustBase", "thrustMin")) else default * 0.5 + 0.3
-    built = tv.run_twin(Stabilizer(params={name: value}), inputs, OUTPUTS)
-    later = Stabilizer()
+    if "i_range" in name:  # a range the integrator reaches within the probe
+        value = 1e-3
+    controller = _controller_of(name)
+    # the xy attitude integrator's range acts only with its gain, 0 by default
+    base = {"ctrlMel.ki_m_xy": 1000.0} if name == "ctrlMel.i_range_m_xy" else {}
+    built = tv.run_twin(Stabilizer(params={**base, name: value}, controller=controller), inputs, OUTPUTS)
+    later = Stabilizer(params=base, controller=controller)
     later.set_param(name, value)
     assert tv.run_twin(later, inputs, OUTPUTS) == built
     assert later.params[name] == value
-    assert built != _default_run()
+    reference = tv.run_twin(Stabilizer(params=base, controller=controller), inputs, OUTPUTS)
+    assert built != (reference if base else _default_run(controller))
