@@ -4,7 +4,8 @@ docs/FIRMWARE.md §17.10).
 
 `param_table(release)` and `log_table(release)` list `Entry(group, name, ctype, key)`. `key` says where the
 twin keeps the value: "twin:<name>" a parameter of params.py (Stabilizer.set_param), "hl:", "rpyt:" and
-"sup:" an attribute of the high-level commander, the RPYT decoder or the supervisor; "unmodelled" a
+"sup:" an attribute of the high-level commander, the RPYT decoder or the supervisor; "ctl:controller" the
+selected controller (stabilizer.controller, Stabilizer.controller); "unmodelled" a
 parameter that exists on the Crazyflie but changes nothing in the twin (its default is in
 `UNMODELLED_DEFAULTS`). Log keys are read with `read_log(stabilizer, key)`; params with `read_param` and
 `write_param`. C types are the firmware's: float, uint8_t, int8_t, uint16_t, int16_t, uint32_t, int32_t.
@@ -28,6 +29,7 @@ class Entry(NamedTuple):
 
 F, U8, I8, U16, I16, U32, I32 = "float", "uint8_t", "int8_t", "uint16_t", "int16_t", "uint32_t", "int32_t"
 RELEASES = ("2023.11", "2026.08")
+CONTROLLER_KEY = "ctl:controller"  # stabilizer.controller: Stabilizer.controller / set_param
 
 
 def _check(release: str) -> None:
@@ -40,7 +42,6 @@ def _check(release: str) -> None:
 _UNMODELLED_COMMON = [
     # stabilizer.c, estimator_kalman.c, commander.c, power_distribution_quadrotor.c, pm_stm32f4.c, motors.c
     ("stabilizer", "estimator", U8, 0),
-    ("stabilizer", "controller", U8, 0),
     ("kalman", "resetEstimation", U8, 0),
     ("commander", "enHighLevel", U8, 0),
     ("powerDist", "idleThrust", U32, 0),
@@ -91,6 +92,7 @@ def param_table(release: str) -> list[Entry]:
         Entry("flightmode", "stabModePitch", U8, "rpyt:stab_mode_pitch"),
         Entry("flightmode", "stabModeYaw", U8, "rpyt:stab_mode_yaw"),
         Entry("stabilizer", "stop", U8, "sup:param_emergency_stop"),
+        Entry("stabilizer", "controller", U8, CONTROLLER_KEY),
     ]
     if fw2026:
         rows += [
@@ -129,6 +131,8 @@ def read_param(stab, key: str) -> float:
     """The current value of a parameter key (see the module docstring) of a Stabilizer."""
     if key.startswith("twin:"):
         return float(stab.params[key[5:]])
+    if key == CONTROLLER_KEY:
+        return float(stab.controller)
     obj, attr = _target(stab, key)
     return float(getattr(obj, attr))
 
@@ -137,6 +141,9 @@ def write_param(stab, key: str, value: float) -> None:
     """Set a parameter key; twin parameters go through Stabilizer.set_param (with its checks)."""
     if key.startswith("twin:"):
         stab.set_param(key[5:], value)
+        return
+    if key == CONTROLLER_KEY:  # a uint8: the selection's checks name what the twin runs
+        stab.set_param("stabilizer.controller", int(value))
         return
     obj, attr = _target(stab, key)
     old = getattr(obj, attr)
@@ -155,6 +162,8 @@ def param_defaults(release: str) -> dict[tuple[str, str], float]:
     for e in param_table(release):
         if e.key.startswith("twin:"):
             out[(e.group, e.name)] = float(twin[e.key[5:]])
+        elif e.key == CONTROLLER_KEY:
+            out[(e.group, e.name)] = 1.0  # stabilizerInit runs controllerInit(AutoSelect): the PID, 1
         elif e.key == "unmodelled":
             out[(e.group, e.name)] = float(UNMODELLED_DEFAULTS[(e.group, e.name)])
     return out

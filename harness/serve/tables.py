@@ -97,7 +97,6 @@ _NO_ESTIMATOR = "the twin flies on the true state (no estimator): accepted, no e
 _NOTES = {
     "stabilizer.estimator": _NO_ESTIMATOR,
     "kalman.resetEstimation": _NO_ESTIMATOR,
-    "stabilizer.controller": "the twin flies the PID controller (0 auto and 1 PID are the same here)",
     "commander.enHighLevel": "the high-level commander is always available here: accepted",
     "motorPowerSet.enable": "direct motor power is not modelled: accepted, no effect",
 }

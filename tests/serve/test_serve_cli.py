@@ -73,10 +73,8 @@ def test_a_port_in_use_is_a_clear_error(capsys):
 
 def test_not_modelled_parameters_and_localization_are_accepted_with_a_note(stepped):
     server, client = stepped
-    client.ask(2, 3, b"\x00stabilizer\x00controller\x00\x08\x02")  # Mellinger
     client.ask(6, 0, struct.pack("<fff", 0.1, 0.2, 0.3))  # an external position
     console = "\n".join(server.endpoints[0].console.lines)
-    assert "stabilizer.controller = 2" in console and "PID" in console
     assert "localization packets accepted" in console
 
 

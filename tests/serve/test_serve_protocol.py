@@ -284,3 +284,20 @@ def test_hover_setpoint_holds_its_height_and_flies_in_the_body_frame():
     finally:
         client.close()
         server.close()
+
+
+def test_scripts_select_the_controller_through_the_param_service(stepped):
+    server, client = stepped
+    toc = _param_toc(client)
+    idb = struct.pack("<H", toc["stabilizer.controller"][0])
+    # stabilizerInit ran controllerInit(AutoSelect): the parameter reads 1, the PID
+    assert client.ask(PARAM, 1, idb) == [(PARAM, 1, idb + b"\0" + b"\x01")]
+    client.ask(PARAM, 2, idb + b"\x02")  # Mellinger (controller.h)
+    twin = server.vehicles[0].controller
+    assert twin.controller == 2
+    twin.tick()
+    assert twin._active == 2  # controllerInit ran at the start of the tick
+    client.ask(PARAM, 2, idb + b"\x03")  # INDI: not in the twin, refused with the reason on the console
+    console = "\n".join(server.endpoints[0].console.lines)
+    assert "INDI" in console and "refused" in console
+    assert twin.controller == 2
