@@ -11,6 +11,7 @@ from typing import Any
 
 import crazyflie_twin_fmi_glue as glue
 from crazyflie_twin import PARAMETERS, PROFILES, PROPELLERS, Stabilizer, parameter_defaults
+from crazyflie_twin.controller_types import ControllerChoiceError, controller_table
 from crazyflie_twin.io import INPUT_NAMES, SIGNALS
 from crazyflie_twin.params import PARAM_UNITS
 from crazyflie_twin.profiles import DEFAULT_PROPELLERS, DEFAULT_RELEASE, check_propellers, get_profile
@@ -19,12 +20,41 @@ _REAL_INPUTS = tuple(row[0] for row in SIGNALS if row[1] == "input" and row[2] =
 _read_real_inputs = attrgetter(*_REAL_INPUTS)
 
 
+def _default_controller() -> int:
+    """stabilizer.controller's start: the PID, or the controller an FMU was built with (controller_default,
+    written by the build for cfsim check --stabilizer-controller)."""
+    try:
+        from crazyflie_twin.controller_default import CONTROLLER
+    except ImportError:
+        return 1
+    return int(CONTROLLER)
+
+
+def _controller_doc() -> str:
+    """The `controller` parameter's description: each release's numbering, and what the twin refuses."""
+    parts = []
+    for release in ("2023.11", "2026.08"):
+        table = controller_table(release)
+        names = ", ".join(f"{e.number} {'auto (PID)' if e.number == 0 else e.name}" for e in table)
+        parts.append(f"{release}: {names}")
+    releases = ("2023.11", "2026.08")
+    refused = sorted({e.name for r in releases for e in controller_table(r) if not e.implemented})
+    return (
+        "stabilizer.controller, the firmware's controller selection by controller.h's number ("
+        + "; ".join(parts)
+        + f"). The twin runs PID, Mellinger and Brescianini; {' and '.join(refused)} have no firmware-made "
+        "vectors and are refused with an error. Tunable: a change takes effect at the next tick "
+        "(controllerInit), as on the aircraft; seed-simulink runs the PID only"
+    )
+
+
 class CrazyflieController(glue.Slave):
     """Controller half of the Crazyflie twin: the stock PID stabilizer from raw gyro to motor PWM."""
 
     DESCRIPTION = (
-        "Crazyflie 2.1 stock PID stabilizer (firmware 2023.11 or 2026.08, float32-exact), or the paper's "
-        "Simulink controller (seed-simulink, not the firmware)"
+        "Crazyflie 2.1 stabilizer (firmware 2023.11 or 2026.08, float32-exact) with the firmware's PID, "
+        "Mellinger or Brescianini controller (parameter controller; INDI and Lee are not in the twin), or "
+        "the paper's Simulink controller (seed-simulink, not the firmware)"
     )
     MODEL_PACKAGE = "crazyflie_twin"
     SELECTORS = ("release", "propellers")
@@ -40,6 +70,7 @@ class CrazyflieController(glue.Slave):
         self.release = DEFAULT_RELEASE
         self.propellers = DEFAULT_PROPELLERS
         self._twin = Stabilizer()
+        self._controller_choice = _default_controller()  # stabilizer.controller before initialisation
         release_doc = "firmware release profile: " + ", ".join(PROFILES)
         release_doc += " (seed-simulink is the paper's Simulink model, not the firmware); gains default to it"
         prop_doc = "propeller coefficients of the 2026.08 battery compensation: " + ", ".join(PROPELLERS)
@@ -53,6 +84,15 @@ class CrazyflieController(glue.Slave):
                 getter=lambda name=name: getattr(self, name),
                 setter=lambda v, name=name: self.refused_after_init(name) or setattr(self, name, str(v)),
             )
+        self.add(
+            "controller",
+            "parameter",
+            "Integer",
+            _controller_doc(),
+            variability="tunable",
+            getter=self._get_controller,
+            setter=self._set_controller,
+        )
         self.add_signals(
             SIGNALS,
             {"input Boolean": "discrete", "output Integer": "discrete", "output Real": "discrete"},
@@ -64,6 +104,7 @@ class CrazyflieController(glue.Slave):
             {name: f"firmware parameter {name}: {spec.description}" for name, spec in PARAMETERS.items()},
             "tunable",
         )
+        self._param_kinds["controller"] = "Integer"  # `overrides` may name it too (configure takes it out)
 
     def _effective(self, name: str) -> float:
         if self._initialised and not self._failed:
@@ -86,11 +127,30 @@ class CrazyflieController(glue.Slave):
                 return
         self.remember(name, float(value), PARAMETERS[name].default)
 
+    def _get_controller(self) -> int:
+        if self._initialised and not self._failed:
+            return self._twin.controller
+        return self._controller_choice
+
+    def _set_controller(self, value: Any) -> None:
+        """Before initialisation: kept for configure() (checked there). After: stabilizer.controller at run
+        time; a controller the twin does not run is refused through the logger and the running one stays."""
+        if self._initialised and not self._failed:
+            try:
+                self._twin.set_param("stabilizer.controller", int(value))
+            except ControllerChoiceError as err:
+                self.log(f"CrazyflieController: {err}", glue.Fmi2Status.error)
+            return
+        self._controller_choice = int(value)
+
     def configure(self) -> None:
-        explicit = {name: float(v) for name, v in self.explicit_values().items()}
+        values = self.explicit_values()
+        if "controller" in values:
+            self._controller_choice = int(values.pop("controller"))
+        explicit = {name: float(v) for name, v in values.items()}
         get_profile(self.release)
         check_propellers(self.propellers)
-        twin = Stabilizer(self.release, self.propellers, explicit)
+        twin = Stabilizer(self.release, self.propellers, explicit, controller=self._controller_choice)
         for name in INPUT_NAMES:
             setattr(twin, name, getattr(self._twin, name))
         self._twin = twin

@@ -205,10 +205,13 @@ def _pythonfmu_has_binaries() -> bool:
     return (Path(pythonfmu.__file__).parent / "resources" / "binaries").is_dir()
 
 
-def _build_in_subprocess(source: FmuSource, dest: Path, fitted: FittedPlant | None = None) -> Path:
+def _build_in_subprocess(
+    source: FmuSource, dest: Path, fitted: FittedPlant | None = None, controller: int | None = None
+) -> Path:
     code = (
         "import sys; from pathlib import Path; from harness.build import FMUS, build_fmu; "
-        f"build_fmu(next(s for s in FMUS if s.name == {source.name!r}), Path({str(dest)!r}), {fitted!r})"
+        f"build_fmu(next(s for s in FMUS if s.name == {source.name!r}), Path({str(dest)!r}), {fitted!r}, "
+        f"{controller!r})"
     )
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -242,9 +245,22 @@ def _write_fitted(package: Path, fitted: FittedPlant) -> None:
     )
 
 
-def build_fmu(source: FmuSource, dest: Path = DIST, fitted: FittedPlant | None = None) -> Path:
+def write_controller_default(package: Path, controller: int) -> None:
+    """crazyflie_twin/controller_default.py of a controller FMU whose `controller` parameter starts at
+    another controller than the PID (cfsim check --stabilizer-controller)."""
+    (package / "controller_default.py").write_text(
+        '"""The controller FMU\'s default stabilizer.controller (a build option)."""\n\n'
+        f"CONTROLLER = {int(controller)!r}\n",
+        encoding="utf-8",
+    )
+
+
+def build_fmu(
+    source: FmuSource, dest: Path = DIST, fitted: FittedPlant | None = None, controller: int | None = None
+) -> Path:
     """Build one FMU into dest and return its path. fitted: (preset, values) for the plant FMU's default
-    preset "fitted" (cfsim build --params): its declared start values are then the fitted ones."""
+    preset "fitted" (cfsim build --params): its declared start values are then the fitted ones. controller:
+    the controller FMU's default stabilizer.controller (its start value), the PID when None."""
     if not source.script_path.exists():
         raise BuildError(f"adapter script missing: {source.script_path.relative_to(REPO)}")
     dest = Path(dest).resolve()
@@ -253,7 +269,7 @@ def build_fmu(source: FmuSource, dest: Path = DIST, fitted: FittedPlant | None =
         # binaries, first on sys.path; building with it would give FMUs without binaries. And pythonfmu
         # reads the variables by importing the staged adapter: a crazyflie_plant already imported here
         # would hide the staged one with its fitted.py.
-        return _build_in_subprocess(source, dest, fitted)
+        return _build_in_subprocess(source, dest, fitted, controller)
     from pythonfmu import FmuBuilder
 
     dest.mkdir(parents=True, exist_ok=True)
@@ -262,6 +278,8 @@ def build_fmu(source: FmuSource, dest: Path = DIST, fitted: FittedPlant | None =
         project_files = stage(source.script_path, staged, {source.glue: GLUE}, [source.package_path])
         if fitted is not None and source.package == "crazyflie_plant":
             _write_fitted(staged / source.package, fitted)
+        if controller is not None and source.package == "crazyflie_twin":
+            write_controller_default(staged / source.package, controller)
         units = adapter_units(staged / source.script, source.name)
         docs = Path(tmp) / "documentation"
         _write_documentation(source, docs)
@@ -297,8 +315,9 @@ def is_stale(source: FmuSource, fmu: Path) -> bool:
     return any(p.stat().st_mtime > built for p in source.sources())
 
 
-def ensure_built(dest: Path | str = DIST) -> dict[str, Path]:
-    """Build the FMUs that are missing or older than their sources; return name -> path."""
+def ensure_built(dest: Path | str = DIST, controller: int | None = None) -> dict[str, Path]:
+    """Build the FMUs that are missing or older than their sources; return name -> path. controller: the
+    controller FMU's default stabilizer.controller (keep such FMUs in a folder of their own)."""
     dest = Path(dest)
     paths = {}
     for source in FMUS:
@@ -307,6 +326,6 @@ def ensure_built(dest: Path | str = DIST) -> dict[str, Path]:
             print(
                 f"building {fmu.relative_to(REPO) if fmu.is_relative_to(REPO) else fmu} ...", file=sys.stderr
             )
-            build_fmu(source, dest)
+            build_fmu(source, dest, controller=controller)
         paths[source.name] = fmu
     return paths

@@ -34,6 +34,7 @@ from harness.build import (
     edit_model_description,
     stage,
     unit_definitions,
+    write_controller_default,
 )
 from harness.fmu_loader import LOADER3_SRC, PYTHON_START_SRC, install_loader
 
@@ -62,7 +63,9 @@ def adapter_text(text: str, source: FmuSource) -> str:
     return imports.sub(lambda m: f"from {renamed}{m.group(1)}", text)
 
 
-def _stage3(source: FmuSource, folder: Path, fitted: FittedPlant | None) -> tuple[Path, list[Path]]:
+def _stage3(
+    source: FmuSource, folder: Path, fitted: FittedPlant | None, controller: int | None = None
+) -> tuple[Path, list[Path]]:
     renamed = staged_package(source)
     project = stage(source.script_path, folder, {f"{renamed}_fmi_glue": GLUE}, [])
     script = folder / f"{source.name}_{EDITION}.py"
@@ -73,6 +76,8 @@ def _stage3(source: FmuSource, folder: Path, fitted: FittedPlant | None) -> tupl
     shutil.copytree(source.package_path, folder / renamed, ignore=shutil.ignore_patterns("__pycache__"))
     if fitted is not None and source.package == "crazyflie_plant":
         _write_fitted(folder / renamed, fitted)
+    if controller is not None and source.package == "crazyflie_twin":
+        write_controller_default(folder / renamed, controller)
     return script, [*project, folder / renamed]
 
 
@@ -123,7 +128,9 @@ def _adapter_ranges(script: Path, class_name: str) -> dict[str, tuple[int, int]]
     return dict(getattr(getattr(module, class_name), "RANGES", {}))
 
 
-def build_fmu3(source: FmuSource, dest: Path, fitted: FittedPlant | None = None) -> Path:
+def build_fmu3(
+    source: FmuSource, dest: Path, fitted: FittedPlant | None = None, controller: int | None = None
+) -> Path:
     """Build the FMI 3.0 edition of one FMU into dest/<name>.fmu."""
     try:
         from pythonfmu3 import FmuBuilder
@@ -135,11 +142,11 @@ def build_fmu3(source: FmuSource, dest: Path, fitted: FittedPlant | None = None)
         fitted is not None and staged_package(source) in sys.modules
     ):
         # as harness.build.build_fmu: an FMU run in this process put its runtime copy (no binaries) first
-        return _build3_in_subprocess(source, dest, fitted)
+        return _build3_in_subprocess(source, dest, fitted, controller)
     dest = Path(dest).resolve()
     dest.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="cfsim_build3_") as tmp:
-        script, project_files = _stage3(source, Path(tmp) / "stage", fitted)
+        script, project_files = _stage3(source, Path(tmp) / "stage", fitted, controller)
         # The glue picks pythonfmu3 when a pythonfmu3 folder sits beside it, as in the built FMU; the units
         # and ranges are read from the staged adapter with one there too.
         (script.parent / "pythonfmu3").symlink_to(Path(pythonfmu3.__file__).parent, target_is_directory=True)
@@ -168,7 +175,9 @@ def build_fmu3(source: FmuSource, dest: Path, fitted: FittedPlant | None = None)
     return target
 
 
-def _build3_in_subprocess(source: FmuSource, dest: Path, fitted: FittedPlant | None) -> Path:
+def _build3_in_subprocess(
+    source: FmuSource, dest: Path, fitted: FittedPlant | None, controller: int | None = None
+) -> Path:
     import subprocess
 
     from harness.build import REPO
@@ -176,7 +185,8 @@ def _build3_in_subprocess(source: FmuSource, dest: Path, fitted: FittedPlant | N
     code = (
         "from pathlib import Path; from harness.build import FMUS; "
         "from harness.build_fmi3 import build_fmu3; "
-        f"build_fmu3(next(s for s in FMUS if s.name == {source.name!r}), Path({str(dest)!r}), {fitted!r})"
+        f"build_fmu3(next(s for s in FMUS if s.name == {source.name!r}), Path({str(dest)!r}), {fitted!r}, "
+        f"{controller!r})"
     )
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -191,8 +201,9 @@ def build_all3(dest: Path | str, fitted: FittedPlant | None = None) -> list[Path
     return [build_fmu3(source, Path(dest), fitted) for source in FMUS]
 
 
-def ensure_built3(dest: Path | str) -> dict[str, Path]:
-    """The FMI 3.0 editions in dest, built when missing or older than their sources; name -> path."""
+def ensure_built3(dest: Path | str, controller: int | None = None) -> dict[str, Path]:
+    """The FMI 3.0 editions in dest, built when missing or older than their sources; name -> path.
+    controller: the controller FMU's default stabilizer.controller (harness.build.ensure_built)."""
     from harness.build import FMUS
 
     dest = Path(dest)
@@ -204,6 +215,6 @@ def ensure_built3(dest: Path | str) -> dict[str, Path]:
             for p in [*source.sources(), Path(__file__).resolve(), LOADER3_SRC, PYTHON_START_SRC]
         ):
             print(f"building {fmu} ...", file=sys.stderr)
-            build_fmu3(source, dest)
+            build_fmu3(source, dest, controller=controller)
         paths[source.name] = fmu
     return paths

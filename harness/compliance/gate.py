@@ -59,6 +59,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=Path("results") / "compliance" / "report.md",
         help="Markdown report path (default: results/compliance/report.md under the working directory)",
     )
+    parser.add_argument(
+        "--stabilizer-controller",
+        metavar="CONTROLLER",
+        help="check a controller FMU whose `controller` parameter starts at this firmware controller (a "
+        "number or a name: pid, mellinger, brescianini), built into a folder of its own under the build "
+        "folder; every closed-loop check then flies it",
+    )
     parser.add_argument("--only", action="append", choices=GROUPS, help="run only these groups (repeatable)")
     parser.add_argument(
         "-v", "--verbose", action="store_true", help="print the evidence of passing checks too"
@@ -86,18 +93,23 @@ def _sequence_in_child(fmu: Path) -> list[CheckResult]:
 def _resolve(args: argparse.Namespace) -> tuple[Path, Path, Path]:
     """The plant, the controller and the SSP of the two; what is not given is built into the build folder."""
     given = bool(args.plant and args.controller)
+    selected = _selected_controller(getattr(args, "stabilizer_controller", None))
+    if selected is not None and args.controller:
+        raise ValueError("--stabilizer-controller builds its own controller FMU: do not give --controller")
     # FMUs given by path are checked with the SSP that `cfsim build` wrote beside them
     dist = args.dist or (args.plant.resolve().parent if given else fmu_cache_dir())
+    if selected is not None:
+        dist = dist / f"controller-{selected}"
     if given:
         plant, controller = args.plant.resolve(), args.controller.resolve()
     else:
         from harness.build import ensure_built
 
-        built = ensure_built(dist)
+        built = ensure_built(dist, controller=selected)
         if "fmi3" in (args.only or GROUPS):
             from harness.build_fmi3 import ensure_built3
 
-            ensure_built3(dist / "fmi3")
+            ensure_built3(dist / "fmi3", controller=selected)
         plant = (args.plant or built["CrazyfliePlant"]).resolve()
         controller = (args.controller or built["CrazyflieController"]).resolve()
     for fmu in (plant, controller):
@@ -108,6 +120,18 @@ def _resolve(args: argparse.Namespace) -> tuple[Path, Path, Path]:
         _build_ssp_if_older(ssp, plant, controller)
     # otherwise the SSP is checked as it is: one that holds other FMUs fails the ssp checks
     return plant, controller, ssp
+
+
+def _selected_controller(choice: str | None) -> int | None:
+    """The controller number of --stabilizer-controller (checked as the FMU checks it), None if not given."""
+    if choice is None:
+        return None
+    from crazyflie_twin.controller_types import ControllerChoiceError, number_of
+
+    try:
+        return number_of("2026.08", choice)
+    except ControllerChoiceError as err:
+        raise ValueError(f"--stabilizer-controller: {err}") from None
 
 
 def _build_ssp_if_older(ssp: Path, plant: Path, controller: Path) -> None:

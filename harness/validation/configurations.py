@@ -11,7 +11,9 @@ presets").
 - best: 2023.11 + best (literature plus the drag scale and motor lag `cfsim identify` fitted on the first
   half of this flight and the torque offsets of the log's hover PWM; crazyflie_plant/README.md, "Identified
   parameters", gives the cross-validated figures);
-- paper-lag: 2023.11 + the previous best plant (paper plant + identified 51 ms lag and its rotor inertia).
+- paper-lag: 2023.11 + the previous best plant (paper plant + identified 51 ms lag and its rotor inertia);
+- mellinger, brescianini (and -2026.08): the best plant flown by the firmware's other controllers
+  (stabilizer.controller 2 and 4) with their default gains, never tuned to this flight.
 
 The paper's initial pose is here too: the plant starts at (0, 0, 0.5) m, level and at rest (the `paper` start
 protocol; the others are in harness.validation.start and replace it).
@@ -33,6 +35,12 @@ class Configuration:
     preset: str
     description: str
     plant_overrides: dict[str, Any] = field(default_factory=dict)
+    controller: int | None = None  # stabilizer.controller (None: the release's default, the PID)
+
+    def controller_params(self) -> dict[str, Any]:
+        """The controller FMU's parameters of this configuration."""
+        chosen = {} if self.controller is None else {"controller": self.controller}
+        return {"release": self.release, **chosen}
 
     def plant_params(self, start: dict[str, Any] | None = None) -> dict[str, Any]:
         """The plant's parameters: preset, the start protocol's initial state (default: the paper's pose)
@@ -89,6 +97,18 @@ CONFIGURATIONS: dict[str, Configuration] = {
             "paper-lag",
             "paper-lag without the rotor inertia's reaction torque (diverges at 130 s)",
             {"j_rotor": 0.0},
+        ),
+        *(
+            Configuration(
+                f"{name}{suffix}",
+                release,
+                "best",
+                f"{release} firmware's {title} controller (stabilizer.controller = {number}, default gains), "
+                "best plant",
+                controller=number,
+            )
+            for name, title, number in (("mellinger", "Mellinger", 2), ("brescianini", "Brescianini", 4))
+            for release, suffix in (("2023.11", ""), ("2026.08", "-2026.08"))
         ),
     )
 }

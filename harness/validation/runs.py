@@ -92,6 +92,8 @@ def fly_configuration(
 
         overrides = {k: v for k, v in plant_params.items() if k != "preset"}
         plant, ctrl = make_models(config.preset, config.release, overrides)
+        if config.controller is not None:
+            ctrl.set_param("stabilizer.controller", config.controller)
         return run_direct(
             plant, ctrl, schedule, duration_ms, record_interval_ms=SAMPLE_MS, out=out_csv, progress=progress,
             label=config.name, pwm_source=pwm_source, on_progress=on_progress, start_ms=start.start_ms,
@@ -106,7 +108,7 @@ def fly_configuration(
         fmus["CrazyfliePlant"],
         fmus["CrazyflieController"],
         plant_params=plant_params,
-        controller_params={"release": config.release},
+        controller_params=config.controller_params(),
     )
     return master.run(
         schedule, duration_ms, record_interval_ms=SAMPLE_MS, out=out_csv, progress=progress,
