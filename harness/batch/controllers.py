@@ -14,7 +14,14 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 
-from crazyflie_twin import controller_brescianini, controller_mellinger, float_kernels, math3d_kernels
+from crazyflie_twin import (
+    controller_brescianini,
+    controller_full_state,
+    controller_mellinger,
+    float_kernels,
+    math3d_kernels,
+    power_distribution_force_torque,
+)
 
 from harness.batch.compiled import compile_kernel
 
@@ -47,6 +54,9 @@ _ORDER = (
     (controller_brescianini, "thrust_reduction"),
     (controller_brescianini, "outer_loop"),
     (controller_brescianini, "controller_brescianini"),
+    (controller_full_state, "state_quaternion"),
+    (power_distribution_force_torque, "f32_to_int32"),
+    (power_distribution_force_torque, "power_distribution_force_torque"),
 )
 
 CONTROLLERS = ("mellinger", "brescianini")
@@ -83,6 +93,27 @@ def brescianini_lanes(release, s, g, control, sp, modes, st, sens, step):  # noq
         _brescianini(release, s[i], g[i], control[i], sp[i], modes[i], st[i], sens[i], step)
 
 
+_state_quaternion = controller_full_state.state_quaternion
+_force_torque = power_distribution_force_torque.power_distribution_force_torque
+
+
+def full_state_lanes(
+    kind, release, mel_s, mel_g, bre_s, bre_g, control, sp, modes, st, sens, ft_k, ft_out, step
+):  # noqa: ANN001, ANN201, E501, PLR0913 - a kernel
+    """The stabilizer's full-state controller step on the lanes that fly one (kind[i]: 2 Mellinger, 4
+    Brescianini, else none): the state quaternion from the state's angles, the controller, and for
+    Brescianini the force/torque mixer into ft_out[i] (Stabilizer._run_full and _control_motors)."""
+    for i in range(kind.shape[0]):
+        k = kind[i]
+        if k == 2:
+            _state_quaternion(st[i])
+            _mellinger(release, mel_s[i], mel_g[i], control[i], sp[i], modes[i], st[i], sens[i], step)
+        elif k == 4:
+            _state_quaternion(st[i])
+            _brescianini(release, bre_s[i], bre_g[i], control[i], sp[i], modes[i], st[i], sens[i], step)
+            _force_torque(ft_k[i], control[i], ft_out[i])
+
+
 @functools.cache
 def lane_loops() -> dict[str, Callable]:
     """The compiled lane loops by controller name ("mellinger", "brescianini"), made once per process
@@ -91,4 +122,13 @@ def lane_loops() -> dict[str, Callable]:
     return {
         "mellinger": compile_kernel(mellinger_lanes, {"_mellinger": kernels["controller_mellinger"]}),
         "brescianini": compile_kernel(brescianini_lanes, {"_brescianini": kernels["controller_brescianini"]}),
+        "full_state": compile_kernel(
+            full_state_lanes,
+            {
+                "_mellinger": kernels["controller_mellinger"],
+                "_brescianini": kernels["controller_brescianini"],
+                "_state_quaternion": kernels["state_quaternion"],
+                "_force_torque": kernels["power_distribution_force_torque"],
+            },
+        ),
     }

@@ -19,6 +19,40 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from crazyflie_twin.controller_arrays import CTRL_PITCH as FS_PITCH
+from crazyflie_twin.controller_arrays import CTRL_ROLL as FS_ROLL
+from crazyflie_twin.controller_arrays import CTRL_THRUST as FS_THRUST
+from crazyflie_twin.controller_arrays import CTRL_YAW as FS_YAW
+from crazyflie_twin.controller_arrays import (
+    SE_ACC_Z,
+    SE_GYRO_X,
+    SE_GYRO_Y,
+    SE_GYRO_Z,
+    make_control,
+    make_sensors,
+    make_setpoint,
+    make_state,
+)
+from crazyflie_twin.controller_arrays import SP_X as FS_SP_X
+from crazyflie_twin.controller_arrays import SP_Y as FS_SP_Y
+from crazyflie_twin.controller_arrays import SP_YAW as FS_SP_YAW
+from crazyflie_twin.controller_arrays import SP_Z as FS_SP_Z
+from crazyflie_twin.controller_arrays import ST_PITCH as FS_ST_PITCH
+from crazyflie_twin.controller_arrays import ST_ROLL as FS_ST_ROLL
+from crazyflie_twin.controller_arrays import ST_VX as FS_ST_VX
+from crazyflie_twin.controller_arrays import ST_VY as FS_ST_VY
+from crazyflie_twin.controller_arrays import ST_VZ as FS_ST_VZ
+from crazyflie_twin.controller_arrays import ST_X as FS_ST_X
+from crazyflie_twin.controller_arrays import ST_Y as FS_ST_Y
+from crazyflie_twin.controller_arrays import ST_YAW as FS_ST_YAW
+from crazyflie_twin.controller_arrays import ST_Z as FS_ST_Z
+from crazyflie_twin.controller_full_state import (
+    BRESCIANINI,
+    MELLINGER,
+    PID,
+    FullStateControllers,
+    resolve_controller,
+)
 from crazyflie_twin.controller_pid import (
     ACTUATOR_THRUST,
     AD_PITCH,
@@ -38,6 +72,7 @@ from crazyflie_twin.controller_pid import (
 )  # fmt: skip
 from crazyflie_twin.filter import new_lpf2p
 from crazyflie_twin.params import check_parameters, parameter_defaults
+from crazyflie_twin.platform_defaults import cf_mass
 from crazyflie_twin.profiles import DEFAULT_PROPELLERS, PROPELLERS, get_profile
 from crazyflie_twin.stabilizer_types import (
     MODES_NULL,
@@ -61,6 +96,7 @@ from crazyflie_twin.stabilizer_types import (
 )  # fmt: skip
 
 from harness.batch.compiled import controller_lanes, lpf2p_lanes
+from harness.batch.controllers import lane_loops
 from harness.batch.lanes import Lanes
 from harness.batch.vlibm import vlibm
 
@@ -129,12 +165,19 @@ class BatchStabilizer(Lanes):
         self.release = release
         n = len(params)
         lanes = []
+        kinds = []
         for overrides in params:
+            overrides = dict(overrides or {})
+            # the controller FMU's `controller` parameter: stabilizer.controller of this lane
+            kinds.append(resolve_controller(release, overrides.pop("controller", None)))
             values = parameter_defaults(release)
+            if release == "2026.08":  # as Stabilizer: CF_MASS follows the propeller set
+                values["ctrlMel.mass"] = cf_mass(release, propellers)
             if overrides:
                 check_parameters(overrides)
                 values.update({k: float(v) for k, v in overrides.items()})
             lanes.append(values)
+        self._full_state_arrays(release, propellers, lanes, kinds)
         num = self.num = prof.num
         dt = self.dtype = np.float32 if num is np.float32 else np.float64
 
@@ -169,6 +212,61 @@ class BatchStabilizer(Lanes):
         self.gyro = (z.copy(), z.copy(), z.copy())
         self.error = np.zeros(n, dtype=bool)  # a lane whose scalar twin would have raised
         self.step_count = 1
+
+    def _full_state_arrays(self, release: str, propellers: str, lanes: list[dict], kinds: list[int]) -> None:
+        """Mellinger's and Brescianini's arrays, one row per lane, made as each lane's Stabilizer makes them
+        (crazyflie_twin.controller_full_state); kind: the lane's controller number."""
+        self.kind = np.array(kinds, dtype=np.int64)
+        self.mel_lane = self.kind == MELLINGER
+        self.bres_lane = self.kind == BRESCIANINI
+        self.pid_lane = self.kind == PID
+        self.any_full = bool((~self.pid_lane).any())
+        if not self.any_full:
+            return
+        holders = [FullStateControllers(release, propellers, values) for values in lanes]
+        self.ft_k = np.stack([h.ft_k for h in holders])  # per lane, so that Lanes.keep can drop lanes
+        self.variant = holders[0].variant
+        for name in ("mel_s", "mel_g", "bre_s", "bre_g"):
+            setattr(self, name, np.stack([getattr(h, name) for h in holders]))
+        n = len(lanes)
+        self.fcontrol = np.tile(make_control(), (n, 1))
+        self.fsp = np.tile(make_setpoint(), (n, 1))
+        self.fmodes = np.zeros((n, 7), dtype=np.int64)
+        self.fst = np.tile(make_state(), (n, 1))
+        self.fsens = np.tile(make_sensors(), (n, 1))
+        self.fsens[:, SE_ACC_Z] = np.float32(1.0)  # the Stabilizer's accelerometer attributes: (0, 0, 1) g
+        self.ft_out = np.zeros((n, 4), dtype=np.int64)
+
+    def _run_pid_lanes(self, step: int) -> None:
+        """controller_lanes on the PID's lanes only: the others' PID stays at its boot state, as in a
+        Stabilizer that never runs it (its att_sp_*, rate_sp_* and thrust logs read that)."""
+        idx = np.flatnonzero(self.pid_lane)
+        if idx.size == 0:
+            return
+        arrays = [self.pids[idx], self.c[idx], self.pc[idx], self.ci[idx]]
+        controller_lanes(
+            *arrays, self.pf, self.sp[idx], self.spm[idx], self.st[idx], self.gyro_lanes[idx], step
+        )
+        self.pids[idx], self.c[idx], self.pc[idx], self.ci[idx] = arrays
+
+    def _run_full_state(self, step: int, active: np.ndarray, cols: tuple) -> None:
+        st = self.fst
+        for col, v in zip(
+            (FS_ST_ROLL, FS_ST_PITCH, FS_ST_YAW, FS_ST_X, FS_ST_Y, FS_ST_Z, FS_ST_VX, FS_ST_VY, FS_ST_VZ),
+            cols,
+            strict=True,
+        ):
+            st[:, col] = v
+        se = self.fsens
+        se[:, SE_GYRO_X], se[:, SE_GYRO_Y], se[:, SE_GYRO_Z] = self.gyro
+        sp = self.fsp
+        sp[:, FS_SP_X], sp[:, FS_SP_Y] = self.sp[:, SP_X], self.sp[:, SP_Y]
+        sp[:, FS_SP_Z], sp[:, FS_SP_YAW] = self.sp[:, SP_Z], self.sp[:, SP_YAW]
+        self.fmodes[:] = self.spm[:, :7]
+        lane_loops()["full_state"](
+            self.kind, self.variant, self.mel_s, self.mel_g, self.bre_s, self.bre_g, self.fcontrol, sp,
+            self.fmodes, st, se, self.ft_k, self.ft_out, step,
+        )  # fmt: skip
 
     def _compensation_constants(self, propellers: str) -> None:
         law = self.profile.battery_law
@@ -225,8 +323,12 @@ class BatchStabilizer(Lanes):
         self.spm[:, :7] = np.where(active[:, None], _MODES_POSITION, _MODES_NULL)
         g = self.gyro_lanes
         g[:, 0], g[:, 1], g[:, 2] = self.gyro
-        controller_lanes(self.pids, self.c, self.pc, self.ci, self.pf, sp, self.spm, st, g, step)
-        bad = self.ci[:, BAD_YAW] != 0
+        if not self.any_full:
+            controller_lanes(self.pids, self.c, self.pc, self.ci, self.pf, sp, self.spm, st, g, step)
+        else:
+            self._run_pid_lanes(step)
+            self._run_full_state(step, active, (roll, pitch, yaw, x, y, z, vx, vy, vz))
+        bad = (self.ci[:, BAD_YAW] != 0) & self.pid_lane
         if bad.any():  # the scalar twin raises here; the engine stops these lanes as model errors
             self.error |= bad
             self.ci[:, BAD_YAW] = 0
@@ -250,10 +352,16 @@ class BatchStabilizer(Lanes):
     rd_yaw = property(lambda self: self.c[:, RD_YAW])
     actuator_thrust = property(lambda self: self.c[:, ACTUATOR_THRUST])
     cmd_thrust_log = property(lambda self: self.c[:, CMD_THRUST_LOG])
-    control_thrust = property(lambda self: self.c[:, CONTROL_THRUST])
-    control_roll = property(lambda self: self.ci[:, CONTROL_ROLL])
-    control_pitch = property(lambda self: self.ci[:, CONTROL_PITCH])
-    control_yaw = property(lambda self: self.ci[:, CONTROL_YAW])
+    # control_t's legacy members: the PID's, or on Mellinger lanes Mellinger's
+    control_thrust = property(lambda self: self._legacy(self.c[:, CONTROL_THRUST], FS_THRUST, np.float32))
+    control_roll = property(lambda self: self._legacy(self.ci[:, CONTROL_ROLL], FS_ROLL, np.int64))
+    control_pitch = property(lambda self: self._legacy(self.ci[:, CONTROL_PITCH], FS_PITCH, np.int64))
+    control_yaw = property(lambda self: self._legacy(self.ci[:, CONTROL_YAW], FS_YAW, np.int64))
+
+    def _legacy(self, pid: np.ndarray, field: int, dtype: type) -> np.ndarray:
+        if not self.any_full:
+            return pid
+        return np.where(self.mel_lane, self.fcontrol[:, field].astype(dtype), pid)
 
     # ------------------------------------------------------------------ motors
     def _control_motors(self, vbat: np.ndarray) -> None:
@@ -273,6 +381,8 @@ class BatchStabilizer(Lanes):
         else:
             v = vbat
         ui = c_int(u)
+        if self.any_full:  # Brescianini's lanes: powerDistributionForceTorque's commands
+            ui = np.where(self.bres_lane, self.ft_out.T, ui)
         self.u = ui.T
         with np.errstate(all="ignore"):
             comp = self._cubic if self.profile.battery_law == "cubic" else self._quadratic

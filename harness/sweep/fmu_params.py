@@ -107,7 +107,12 @@ def _check_controller_model(ctrl: dict[str, Any]) -> None:
     for key, choices in (("release", PROFILES), ("propellers", PROPELLERS)):
         if key in ctrl and ctrl[key] not in choices:
             raise ValueError(f"unknown controller {key} {ctrl[key]!r}; choose one of {', '.join(choices)}")
-    check_parameters({k: v for k, v in ctrl.items() if k not in ("release", "propellers")})
+    if "controller" in ctrl:  # stabilizer.controller: a controller of the release the twin runs
+        from crazyflie_twin.controller_full_state import resolve_controller
+        from crazyflie_twin.profiles import DEFAULT_RELEASE
+
+        resolve_controller(ctrl.get("release", DEFAULT_RELEASE), ctrl["controller"])
+    check_parameters({k: v for k, v in ctrl.items() if k not in ("release", "propellers", "controller")})
 
 
 def checked_flights(flights: list[Flight], catalog: Catalog, source: str, digest: str) -> list[Flight]:
