@@ -5,6 +5,7 @@ docs/FIRMWARE.md; plumbing: fmi_glue.py, shipped inside this FMU as crazyflie_tw
 
 from __future__ import annotations
 
+import importlib
 import math
 from operator import attrgetter
 from typing import Any
@@ -20,14 +21,15 @@ _REAL_INPUTS = tuple(row[0] for row in SIGNALS if row[1] == "input" and row[2] =
 _read_real_inputs = attrgetter(*_REAL_INPUTS)
 
 
-def _default_controller() -> int:
-    """stabilizer.controller's start: the PID, or the controller an FMU was built with (controller_default,
-    written by the build for cfsim check --stabilizer-controller)."""
+def _default_controller(package: str) -> int:
+    """stabilizer.controller's start: the PID, or the controller an FMU was built with (<package>.
+    controller_default, written by the build for cfsim check --stabilizer-controller; the package is the
+    FMU's model package, renamed in the FMI 3.0 edition)."""
     try:
-        from crazyflie_twin.controller_default import CONTROLLER
+        module = importlib.import_module(f"{package}.controller_default")
     except ImportError:
         return 1
-    return int(CONTROLLER)
+    return int(module.CONTROLLER)
 
 
 def _controller_doc() -> str:
@@ -70,7 +72,7 @@ class CrazyflieController(glue.Slave):
         self.release = DEFAULT_RELEASE
         self.propellers = DEFAULT_PROPELLERS
         self._twin = Stabilizer()
-        self._controller_choice = _default_controller()  # stabilizer.controller before initialisation
+        self._controller_choice = _default_controller(self.MODEL_PACKAGE)  # stabilizer.controller at boot
         release_doc = "firmware release profile: " + ", ".join(PROFILES)
         release_doc += " (seed-simulink is the paper's Simulink model, not the firmware); gains default to it"
         prop_doc = "propeller coefficients of the 2026.08 battery compensation: " + ", ".join(PROPELLERS)

@@ -264,11 +264,15 @@ def build_fmu(
     if not source.script_path.exists():
         raise BuildError(f"adapter script missing: {source.script_path.relative_to(REPO)}")
     dest = Path(dest).resolve()
-    if not _pythonfmu_has_binaries() or (fitted is not None and "crazyflie_plant" in sys.modules):
+    if (
+        not _pythonfmu_has_binaries()
+        or (fitted is not None and "crazyflie_plant" in sys.modules)
+        or (controller is not None and "crazyflie_twin" in sys.modules)
+    ):
         # A pythonfmu FMU loaded in this process put its bundled pythonfmu copy, which has no wrapper
         # binaries, first on sys.path; building with it would give FMUs without binaries. And pythonfmu
         # reads the variables by importing the staged adapter: a crazyflie_plant already imported here
-        # would hide the staged one with its fitted.py.
+        # would hide the staged one with its fitted.py (a crazyflie_twin its controller_default.py).
         return _build_in_subprocess(source, dest, fitted, controller)
     from pythonfmu import FmuBuilder
 

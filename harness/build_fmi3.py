@@ -139,7 +139,7 @@ def build_fmu3(
     import pythonfmu3
 
     if not (Path(pythonfmu3.__file__).parent / "resources" / "binaries").is_dir() or (
-        fitted is not None and staged_package(source) in sys.modules
+        (fitted is not None or controller is not None) and staged_package(source) in sys.modules
     ):
         # as harness.build.build_fmu: an FMU run in this process put its runtime copy (no binaries) first
         return _build3_in_subprocess(source, dest, fitted, controller)

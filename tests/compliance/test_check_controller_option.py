@@ -51,8 +51,8 @@ def test_the_adapter_starts_at_the_controller_the_build_wrote(tmp_path: Path, mo
     start = source.index("def _default_controller")
     end = source.index("\n\n\n", start)
     namespace: dict = {}
-    exec(source[start:end], namespace)  # noqa: S102 - the adapter's own helper, as written
-    assert namespace["_default_controller"]() == 4
+    exec("import importlib\n" + source[start:end], namespace)  # noqa: S102 - the adapter's own helper
+    assert namespace["_default_controller"]("crazyflie_twin") == 4
     monkeypatch.delitem(sys.modules, "crazyflie_twin.controller_default")
     monkeypatch.setitem(sys.modules, "crazyflie_twin.controller_default", None)  # not built: the PID
-    assert namespace["_default_controller"]() == 1
+    assert namespace["_default_controller"]("crazyflie_twin") == 1
