@@ -22,11 +22,11 @@ _read_real_inputs = attrgetter(*_REAL_INPUTS)
 
 
 def _default_controller(package: str) -> int:
-    """stabilizer.controller's start: the PID, or the controller an FMU was built with (<package>.
-    controller_default, written by the build for cfsim check --stabilizer-controller; the package is the
-    FMU's model package, renamed in the FMI 3.0 edition)."""
+    """stabilizer.controller's start: the PID, or the controller an FMU was built with (the module
+    <package>_controller_default beside this script, written by the build for cfsim check
+    --stabilizer-controller; the package is the FMU's model package, renamed in the FMI 3.0 edition)."""
     try:
-        module = importlib.import_module(f"{package}.controller_default")
+        module = importlib.import_module(f"{package}_controller_default")
     except ImportError:
         return 1
     return int(module.CONTROLLER)

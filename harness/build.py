@@ -245,14 +245,18 @@ def _write_fitted(package: Path, fitted: FittedPlant) -> None:
     )
 
 
-def write_controller_default(package: Path, controller: int) -> None:
-    """crazyflie_twin/controller_default.py of a controller FMU whose `controller` parameter starts at
-    another controller than the PID (cfsim check --stabilizer-controller)."""
-    (package / "controller_default.py").write_text(
+def write_controller_default(folder: Path, package: str, controller: int) -> Path:
+    """<package>_controller_default.py beside the staged adapter, for a controller FMU whose `controller`
+    parameter starts at another controller than the PID (cfsim check --stabilizer-controller). A top-level
+    module with the FMU's own name, as the glue (PythonFMU #228): a module inside the model package would be
+    hidden wherever the host process already has that package (an editable install, a loaded FMU)."""
+    path = folder / f"{package}_controller_default.py"
+    path.write_text(
         '"""The controller FMU\'s default stabilizer.controller (a build option)."""\n\n'
         f"CONTROLLER = {int(controller)!r}\n",
         encoding="utf-8",
     )
+    return path
 
 
 def build_fmu(
@@ -264,15 +268,11 @@ def build_fmu(
     if not source.script_path.exists():
         raise BuildError(f"adapter script missing: {source.script_path.relative_to(REPO)}")
     dest = Path(dest).resolve()
-    if (
-        not _pythonfmu_has_binaries()
-        or (fitted is not None and "crazyflie_plant" in sys.modules)
-        or (controller is not None and "crazyflie_twin" in sys.modules)
-    ):
+    if not _pythonfmu_has_binaries() or (fitted is not None and "crazyflie_plant" in sys.modules):
         # A pythonfmu FMU loaded in this process put its bundled pythonfmu copy, which has no wrapper
         # binaries, first on sys.path; building with it would give FMUs without binaries. And pythonfmu
         # reads the variables by importing the staged adapter: a crazyflie_plant already imported here
-        # would hide the staged one with its fitted.py (a crazyflie_twin its controller_default.py).
+        # would hide the staged one with its fitted.py.
         return _build_in_subprocess(source, dest, fitted, controller)
     from pythonfmu import FmuBuilder
 
@@ -283,7 +283,7 @@ def build_fmu(
         if fitted is not None and source.package == "crazyflie_plant":
             _write_fitted(staged / source.package, fitted)
         if controller is not None and source.package == "crazyflie_twin":
-            write_controller_default(staged / source.package, controller)
+            project_files.append(write_controller_default(staged, source.package, controller))
         units = adapter_units(staged / source.script, source.name)
         docs = Path(tmp) / "documentation"
         _write_documentation(source, docs)

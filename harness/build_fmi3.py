@@ -76,9 +76,10 @@ def _stage3(
     shutil.copytree(source.package_path, folder / renamed, ignore=shutil.ignore_patterns("__pycache__"))
     if fitted is not None and source.package == "crazyflie_plant":
         _write_fitted(folder / renamed, fitted)
+    extra = []
     if controller is not None and source.package == "crazyflie_twin":
-        write_controller_default(folder / renamed, controller)
-    return script, [*project, folder / renamed]
+        extra.append(write_controller_default(folder, renamed, controller))
+    return script, [*project, folder / renamed, *extra]
 
 
 def fix_model_description3(
@@ -139,7 +140,7 @@ def build_fmu3(
     import pythonfmu3
 
     if not (Path(pythonfmu3.__file__).parent / "resources" / "binaries").is_dir() or (
-        (fitted is not None or controller is not None) and staged_package(source) in sys.modules
+        fitted is not None and staged_package(source) in sys.modules
     ):
         # as harness.build.build_fmu: an FMU run in this process put its runtime copy (no binaries) first
         return _build3_in_subprocess(source, dest, fitted, controller)

@@ -4,7 +4,6 @@ uses makes a controller FMU whose `controller` parameter starts at that controll
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 import types
 from pathlib import Path
@@ -38,13 +37,10 @@ def test_it_cannot_be_combined_with_a_given_controller_fmu(tmp_path: Path) -> No
 
 
 def test_the_adapter_starts_at_the_controller_the_build_wrote(tmp_path: Path, monkeypatch) -> None:  # noqa: ANN001
-    write_controller_default(tmp_path, 4)
-    spec = importlib.util.spec_from_file_location(
-        "crazyflie_twin.controller_default", tmp_path / "controller_default.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    monkeypatch.setitem(sys.modules, "crazyflie_twin.controller_default", module)
+    path = write_controller_default(tmp_path, "crazyflie_twin", 4)
+    assert path.name == "crazyflie_twin_controller_default.py"  # a top-level module of the FMU's own name
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "crazyflie_twin_controller_default", raising=False)
     glue = types.ModuleType("crazyflie_twin_fmi_glue")  # only the helper is loaded, not the FMU class
     monkeypatch.setitem(sys.modules, "crazyflie_twin_fmi_glue", glue)
     source = (REPO / "fmu_src" / "CrazyflieController.py").read_text(encoding="utf-8")
@@ -53,6 +49,5 @@ def test_the_adapter_starts_at_the_controller_the_build_wrote(tmp_path: Path, mo
     namespace: dict = {}
     exec("import importlib\n" + source[start:end], namespace)  # noqa: S102 - the adapter's own helper
     assert namespace["_default_controller"]("crazyflie_twin") == 4
-    monkeypatch.delitem(sys.modules, "crazyflie_twin.controller_default")
-    monkeypatch.setitem(sys.modules, "crazyflie_twin.controller_default", None)  # not built: the PID
+    monkeypatch.setitem(sys.modules, "crazyflie_twin_controller_default", None)  # not built: the PID
     assert namespace["_default_controller"]("crazyflie_twin") == 1
