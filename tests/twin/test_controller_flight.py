@@ -165,3 +165,19 @@ def test_brescianini_exactly_vertical_thrust_gives_nan() -> None:
         stab.tick()
         nan_ticks += math.isnan(stab._full.control[6])
     assert 0 < nan_ticks < 200
+
+
+def test_back_to_the_pid_its_first_odd_tick_keeps_the_legacy_members_in_control_t() -> None:
+    """control_t is one struct: controllerPid writes roll/pitch/yaw on attitude (even) ticks only, so on an
+    odd tick right after the switch the mixer still gets Mellinger's last int16 values (with the PID's
+    thrust, actuatorThrust from before the switch)."""
+    stab, plant = models("2026.08")
+    fly(stab, plant, 0, 1000)  # the PID flies (its actuatorThrust is not 0)
+    stab.set_param("stabilizer.controller", 2)
+    fly(stab, plant, 1000, 1500)
+    assert stab.step % 2 == 0  # the next tick is odd
+    mellinger = (stab.cmd_roll, stab.cmd_pitch, stab.cmd_yaw)
+    assert any(mellinger)
+    stab.set_param("stabilizer.controller", 1)
+    stab.tick()
+    assert (stab.cmd_roll, stab.cmd_pitch, stab.cmd_yaw) == mellinger
