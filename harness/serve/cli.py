@@ -98,6 +98,7 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
             raise ValueError(f"--controller-param '{item}': {value!r} is not a number") from None
     from crazyflie_twin.params import check_parameters
     from crazyflie_twin.profiles import get_profile
+    from crazyflie_twin.stabilizer import CONTROLLER_PARAM
 
     release = release or "2026.08"
     if release == "seed-simulink":
@@ -105,7 +106,15 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
             "--release seed-simulink is the paper's controller, not a firmware: serve 2023.11 or 2026.08"
         )
     get_profile(release)
-    check_parameters(controller)
+    if CONTROLLER_PARAM in controller:  # the controller selection, checked as the param service checks it
+        from crazyflie_twin.controller_full_state import resolve_controller
+
+        value = controller[CONTROLLER_PARAM]
+        if value != int(value):
+            raise ValueError(f"--controller-param {CONTROLLER_PARAM} must be an integer, not {value!r}")
+        controller[CONTROLLER_PARAM] = int(value)
+        resolve_controller(release, int(value))
+    check_parameters({k: v for k, v in controller.items() if k != CONTROLLER_PARAM})
     from crazyflie_plant.params import params_for_preset
 
     params_for_preset(preset or "best", **plant_params)  # a bad preset or value is named once, here

@@ -58,6 +58,8 @@ def test_cli_serves_for_a_duration_and_records(tmp_path, capsys):
         (["--release", "1999.01"], "unknown release"),
         (["--controller-param", "posCtlPid.nope=1"], "unknown controller parameter"),
         (["--preset", "nope", "--count", "5"], "unknown plant preset 'nope'"),
+        (["--controller-param", "stabilizer.controller=3"], "INDI"),
+        (["--controller-param", "stabilizer.controller=2.5"], "must be an integer"),
     ],
 )
 def test_cli_bad_arguments_are_named(args, message, capsys):
@@ -87,3 +89,11 @@ def test_cli_shares_vehicles_over_worker_processes(tmp_path):
     assert [read_result(tmp_path / f"vehicle{i}.csv").meta["uri"] for i in range(3)] == [
         f"udp://127.0.0.1:{TEST_PORT + i}" for i in range(3)
     ]
+
+
+def test_a_vehicle_boots_on_the_chosen_controller():
+    from harness.serve.vehicle import Vehicle
+
+    vehicle = Vehicle(controller_params={"stabilizer.controller": 2})
+    vehicle.controller.tick()
+    assert vehicle.controller.controller == 2 and vehicle.controller._active == 2
