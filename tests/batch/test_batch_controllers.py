@@ -8,8 +8,13 @@ import pytest
 from controller_vectors import read_inputs
 from crazyflie_twin import controller_arrays as ca
 from crazyflie_twin import controller_brescianini as cb
+from crazyflie_twin import (
+    controller_full_state,
+    float_kernels,
+    math3d_kernels,
+    power_distribution_force_torque,
+)
 from crazyflie_twin import controller_mellinger as cm
-from crazyflie_twin import float_kernels, math3d_kernels
 
 from harness.batch import controllers as bc
 
@@ -101,7 +106,7 @@ def test_no_fma_in_the_compiled_controllers() -> None:
 
 def test_the_compiled_kernels_are_the_twins_own_code() -> None:
     """Written once: every compiled kernel runs the code object of the twin module's function, not a copy."""
-    modules = (cm, cb, float_kernels, math3d_kernels)
+    modules = (cm, cb, float_kernels, math3d_kernels, controller_full_state, power_distribution_force_torque)
     for name, dispatcher in bc.compile_controller_kernels().items():
         owners = [
             m
