@@ -109,6 +109,10 @@ def _unit(spec: ParamSpec) -> str:
     field = spec.name.split(".")[1]
     if field in ("rLimit", "pLimit"):
         return "deg"
+    if spec.name == "ctrlMel.mass":
+        return "kg"
+    if spec.name in ("ctrlAtt.tau_xy", "ctrlAtt.tau_z", "ctrlAtt.tau_rp"):  # time constants
+        return "s"
     return "m/s" if field.endswith("VelMax") else "1"  # gains are in the firmware's mixed units
 
 

@@ -58,6 +58,8 @@ QUANTITY = {
     **dict.fromkeys(("omega1", "omega2", "omega3", "omega4", "rpm_per_pwm", "rpm_offset"), ANGULAR_VELOCITY),
     **dict.fromkeys(("vbat", "v_nominal", "v_constant"), VOLTAGE),
     "mass": MASS,
+    "ctrlMel.mass": MASS,
+    **dict.fromkeys(("ctrlAtt.tau_xy", "ctrlAtt.tau_z", "ctrlAtt.tau_rp"), TIME),
     # the plant effects (crazyflie_plant/effects.py): rotor drag per rad/s of rotor speed per m/s of airspeed,
     # drag area, air density, yaw torque per thrust, imbalance torques, delay, battery resistance and power
     **dict.fromkeys(("k_aero_xy", "k_aero_z"), {"kg": 1, "rad": -1}),
@@ -81,7 +83,8 @@ QUANTITY = {
 def _firmware_gain(name: str) -> bool:
     # the firmware's PID gains and filter settings are plain numbers in its own parameter system
     return (
-        name.startswith(("pid_attitude.", "pid_rate.", "posCtlPid.", "velCtlPid.")) and name not in QUANTITY
+        name.startswith(("pid_attitude.", "pid_rate.", "posCtlPid.", "velCtlPid.", "ctrlMel.", "ctrlAtt."))
+        and name not in QUANTITY
     )
 
 
