@@ -259,12 +259,17 @@ def _compensate(cmd, v, cubic, k):  # noqa: ANN001, ANN202 - compiled
 
 
 @numba.njit(**_OPTIONS)
-def motors_lanes(roll, pitch, yaw, thrust, v, cubic, k, u, m, capped):  # noqa: ANN001, ANN201 - compiled
-    """controlMotors per lane: the legacy mixer, the battery compensation (cubic with the constants k, or
-    quadratic), the int32 conversion and the cap (power_distribution_quadrotor.py, motors.py kernels).
-    roll, pitch, yaw (N,) int64, thrust and v (N,) float32; u, m (N, 4) int64 and capped (N,) bool out."""
+def motors_lanes(roll, pitch, yaw, thrust, v, cubic, k, forced, forced_u, u, m, capped):  # noqa: ANN001, ANN201
+    """controlMotors per lane: the legacy mixer (or, on the lanes of `forced`, the commands forced_u of
+    another power distribution), the battery compensation (cubic with the constants k, or quadratic), the
+    int32 conversion and the cap (power_distribution_quadrotor.py, motors.py kernels). roll, pitch, yaw (N,)
+    int64, thrust and v (N,) float32, forced (N,) bool, forced_u (N, 4) int64; u, m (N, 4) int64 and capped
+    (N,) bool out."""
     for i in range(roll.shape[0]):
-        u1, u2, u3, u4 = _legacy_mix(roll[i], pitch[i], yaw[i], thrust[i])
+        if forced[i]:
+            u1, u2, u3, u4 = forced_u[i, 0], forced_u[i, 1], forced_u[i, 2], forced_u[i, 3]
+        else:
+            u1, u2, u3, u4 = _legacy_mix(roll[i], pitch[i], yaw[i], thrust[i])
         u[i, 0], u[i, 1], u[i, 2], u[i, 3] = u1, u2, u3, u4
         vi = v[i]
         b1, b2, b3, b4 = _to_int32_4(
@@ -300,9 +305,8 @@ def warm_up() -> None:
         zi = np.zeros(n, dtype=np.int64)
         f = np.ones(n, dtype=np.float32)
         k = tuple(twin_motors.cubic_constants("2.1+"))
-        motors_lanes(
-            zi, zi, zi, f, f, cubic, k, np.zeros((n, 4), np.int64), np.zeros((n, 4), np.int64), zi > 0
-        )
+        out_u, out_m = np.zeros((n, 4), np.int64), np.zeros((n, 4), np.int64)
+        motors_lanes(zi, zi, zi, f, f, cubic, k, zi > 0, out_u, out_u, out_m, zi > 0)
     for profile in PROFILES.values():
         ctl = twin_controller.ControllerPid(profile)
         g = np.zeros((n, 3), dtype=ctl.c.dtype)
