@@ -197,6 +197,19 @@ class Plant:
 
     def _run_rk4(self, t: float, dt: float, n: int) -> None:
         # the substep itself is kernels.rk4_substep, the source the batched engine compiles for its lanes
+        self._run_kernel(_rk4_substep, t, dt, n)
+
+    def _run_seed(self, t: float, dt: float, n: int) -> None:
+        """docs/SEED_MODEL.md §7.6: ω, v, p by RK4; q_k = q_{k-1} ⊗ exp(ω(end)·dt) once per substep.
+
+        Within a substep the thrust direction uses q_{k-1} advanced by the stage's own rate over the time
+        since the substep start, as the seed's Memory-block update does at the solver's minor steps.
+        The seed runs at 1 ms, the default dt_max. The substep is kernels.seed_substep, the source the
+        batched engine compiles for its lanes.
+        """
+        self._run_kernel(_seed_substep, t, dt, n)
+
+    def _run_kernel(self, substep, t: float, dt: float, n: int) -> None:  # noqa: ANN001 - a kernel
         volt, inv_vn, power = self._volt, self._step_constants[0], self._shaft_power()
         body, motors, lag, has_ground = self._body, self._motors, self._lag, self.params.ground
         y = (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
@@ -209,33 +222,7 @@ class Plant:
             s1 = volt(tk, power) * inv_vn
             s2 = volt(tk + h2, power) * inv_vn
             s3 = volt(tk + dt, power) * inv_vn
-            y, on_ground = _rk4_substep(body, motors, y, s1, s2, s3, dt, lag, on_ground, has_ground)
-        (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
-         self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,
-         self._o1, self._o2, self._o3, self._o4) = y  # fmt: skip
-        self._on_ground = on_ground
-
-    def _run_seed(self, t: float, dt: float, n: int) -> None:
-        """docs/SEED_MODEL.md §7.6: ω, v, p by RK4; q_k = q_{k-1} ⊗ exp(ω(end)·dt) once per substep.
-
-        Within a substep the thrust direction uses q_{k-1} advanced by the stage's own rate over the time
-        since the substep start, as the seed's Memory-block update does at the solver's minor steps.
-        The seed runs at 1 ms, the default dt_max. The substep is kernels.seed_substep, the source the
-        batched engine compiles for its lanes.
-        """
-        volt, inv_vn, power = self._volt, self._step_constants[0], self._shaft_power()
-        body, motors, lag, has_ground = self._body, self._motors, self._lag, self.params.ground
-        y = (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
-             self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,
-             self._o1, self._o2, self._o3, self._o4)  # fmt: skip
-        on_ground = self._on_ground
-        h2 = 0.5 * dt
-        for k in range(n):
-            tk = t + k * dt
-            va = volt(tk, power) * inv_vn
-            vb = volt(tk + h2, power) * inv_vn
-            vd = volt(tk + dt, power) * inv_vn
-            y, on_ground = _seed_substep(body, motors, y, va, vb, vd, dt, lag, on_ground, has_ground)
+            y, on_ground = substep(body, motors, y, s1, s2, s3, dt, lag, on_ground, has_ground)
         (self._px, self._py, self._pz, self._vx, self._vy, self._vz,
          self._qw, self._qx, self._qy, self._qz, self._wp, self._wq, self._wr,
          self._o1, self._o2, self._o3, self._o4) = y  # fmt: skip

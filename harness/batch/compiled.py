@@ -116,53 +116,39 @@ _effects_substep = PLANT["effects_substep"]
 _quat_to_euler = PLANT["quat_to_euler"]
 
 
-@numba.njit(**_OPTIONS)
-def rk4_lanes(body, motors, y, on_ground, s, dt, lag, has_ground, euler):  # noqa: ANN001, ANN201 - compiled
-    """kernels.rk4_substep on every lane, over len(s) substeps, in place; euler (3, N) gets the lanes' roll,
-    pitch and yaw after them (rigid_body.quat_to_euler).
+def _substep_lanes(substep: Callable) -> Callable:
+    """A compiled loop of one substep kernel over the lanes (the kernel is a compile-time constant)."""
 
-    body (N, 14), motors (N, 14): the kernel's tuples per lane (kernels.py's layout); y (17, N): the state,
-    one row per component; on_ground (N,) bool; s (substeps, 3, N): V/V_nominal at each substep's start,
-    middle and end."""
-    for i in range(y.shape[1]):
-        b = body[i]
-        m = motors[i]
-        bt = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13])
-        mt = (m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13])
-        v = y[:, i]
-        yt = (
-            v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
-            v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16],
-        )  # fmt: skip
-        g = on_ground[i]
-        for k in range(s.shape[0]):
-            yt, g = _rk4_substep(bt, mt, yt, s[k, 0, i], s[k, 1, i], s[k, 2, i], dt, lag, g, has_ground)
-        for j in range(17):
-            y[j, i] = yt[j]
-        on_ground[i] = g
-        euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+    @numba.njit(**_OPTIONS)
+    def lanes(body, motors, y, on_ground, s, dt, lag, has_ground, euler):  # noqa: ANN001, ANN202
+        for i in range(y.shape[1]):
+            b = body[i]
+            m = motors[i]
+            bt = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13])
+            mt = (m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13])
+            v = y[:, i]
+            yt = (
+                v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
+                v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16],
+            )  # fmt: skip
+            g = on_ground[i]
+            for k in range(s.shape[0]):
+                yt, g = substep(bt, mt, yt, s[k, 0, i], s[k, 1, i], s[k, 2, i], dt, lag, g, has_ground)
+            for j in range(17):
+                y[j, i] = yt[j]
+            on_ground[i] = g
+            euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+
+    return lanes
 
 
-@numba.njit(**_OPTIONS)
-def seed_lanes(body, motors, y, on_ground, s, dt, lag, has_ground, euler):  # noqa: ANN001, ANN201 - compiled
-    """kernels.seed_substep (the paper's seed-per-ms attitude update) on every lane, as rk4_lanes."""
-    for i in range(y.shape[1]):
-        b = body[i]
-        m = motors[i]
-        bt = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13])
-        mt = (m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13])
-        v = y[:, i]
-        yt = (
-            v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
-            v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16],
-        )  # fmt: skip
-        g = on_ground[i]
-        for k in range(s.shape[0]):
-            yt, g = _seed_substep(bt, mt, yt, s[k, 0, i], s[k, 1, i], s[k, 2, i], dt, lag, g, has_ground)
-        for j in range(17):
-            y[j, i] = yt[j]
-        on_ground[i] = g
-        euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+# kernels.rk4_substep (quaternion RK4) and kernels.seed_substep (the paper's seed-per-ms attitude update) on
+# every lane, over len(s) substeps, in place; euler (3, N) gets the lanes' roll, pitch and yaw after them
+# (rigid_body.quat_to_euler). body (N, 14), motors (N, 14): the kernels' tuples per lane (kernels.py's
+# layout); y (17, N): the state, one row per component; on_ground (N,) bool; s (substeps, 3, N):
+# V/V_nominal at each substep's start, middle and end.
+rk4_lanes = _substep_lanes(_rk4_substep)
+seed_lanes = _substep_lanes(_seed_substep)
 
 
 @numba.njit(**_OPTIONS)
