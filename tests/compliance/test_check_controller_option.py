@@ -48,6 +48,11 @@ def test_the_adapter_starts_at_the_controller_the_build_wrote(tmp_path: Path, mo
     end = source.index("\n\n\n", start)
     namespace: dict = {}
     exec("import importlib\n" + source[start:end], namespace)  # noqa: S102 - the adapter's own helper
-    assert namespace["_default_controller"]("crazyflie_twin") == 4
-    monkeypatch.setitem(sys.modules, "crazyflie_twin_controller_default", None)  # not built: the PID
-    assert namespace["_default_controller"]("crazyflie_twin") == 1
+    try:
+        assert namespace["_default_controller"]("crazyflie_twin") == 4
+        sys.modules["crazyflie_twin_controller_default"] = None  # not built: the PID
+        assert namespace["_default_controller"]("crazyflie_twin") == 1
+    finally:
+        # the module must not outlive the test: every controller FMU loaded later in this process would
+        # import it and start at Brescianini
+        sys.modules.pop("crazyflie_twin_controller_default", None)

@@ -82,16 +82,24 @@ def test_compiled_kernels_are_float32_throughout(compiled, inputs) -> None:
         for module in (cm, cb):
             replay(_kernel(module, "compiled", compiled), module.variant(release), module.make_state(),
                    module.default_gains(release), inputs[(release, "C02_goto_tracking")], {})  # fmt: skip
+    # the kernels the two controllers reach; the others (the stabilizer's state quaternion, the force/torque
+    # mixer) are typed only when some other test has called them in this process
+    reached, todo = set(), ["controller_mellinger", "controller_brescianini"]
+    while todo:
+        name = todo.pop()
+        if name not in reached:
+            reached.add(name)
+            todo += [n for n in compiled[name].py_func.__code__.co_names if n in compiled]
     typed = 0
-    for name, fn in compiled.items():
+    for name in sorted(reached):
+        fn = compiled[name]
+        assert fn.signatures, name  # numba typed every kernel the two call
         for sig in fn.signatures:
             buf = io.StringIO()
             fn.inspect_types(file=buf, signature=sig)
-            text = buf.getvalue()
-            assert "float64" not in text, name
+            assert "float64" not in buf.getvalue(), name
             typed += 1
-    assert all(fn.signatures for fn in compiled.values())  # numba typed every kernel the two call
-    assert typed >= len(compiled)
+    assert typed >= len(reached) > 10
 
 
 # -- the float helpers: edge cases, both engines -------------------------------------------------------------
