@@ -116,28 +116,45 @@ _effects_substep = PLANT["effects_substep"]
 _quat_to_euler = PLANT["quat_to_euler"]
 
 
+# The lane loops' data movement: a lane's constants and state in as the kernels' flat tuples, the state,
+# floor contact and Euler angles (rigid_body.quat_to_euler) back out.
+@numba.njit(**_OPTIONS)
+def _tuple14(a):  # noqa: ANN001, ANN202 - compiled
+    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13])
+
+
+@numba.njit(**_OPTIONS)
+def _tuple17(a):  # noqa: ANN001, ANN202 - compiled
+    return (
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
+        a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16],
+    )  # fmt: skip
+
+
+@numba.njit(**_OPTIONS)
+def _state_of(y, i):  # noqa: ANN001, ANN202 - compiled
+    return _tuple17(y[:, i])
+
+
+@numba.njit(**_OPTIONS)
+def _store_lane(y, on_ground, euler, i, yt, g):  # noqa: ANN001, ANN202, PLR0913 - compiled
+    for j in range(17):
+        y[j, i] = yt[j]
+    on_ground[i] = g
+    euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+
+
 def _substep_lanes(substep: Callable) -> Callable:
     """A compiled loop of one substep kernel over the lanes (the kernel is a compile-time constant)."""
 
     @numba.njit(**_OPTIONS)
     def lanes(body, motors, y, on_ground, s, dt, lag, has_ground, euler):  # noqa: ANN001, ANN202
         for i in range(y.shape[1]):
-            b = body[i]
-            m = motors[i]
-            bt = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13])
-            mt = (m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13])
-            v = y[:, i]
-            yt = (
-                v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
-                v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16],
-            )  # fmt: skip
+            bt, mt, yt = _tuple14(body[i]), _tuple14(motors[i]), _state_of(y, i)
             g = on_ground[i]
             for k in range(s.shape[0]):
                 yt, g = substep(bt, mt, yt, s[k, 0, i], s[k, 1, i], s[k, 2, i], dt, lag, g, has_ground)
-            for j in range(17):
-                y[j, i] = yt[j]
-            on_ground[i] = g
-            euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+            _store_lane(y, on_ground, euler, i, yt, g)
 
     return lanes
 
@@ -191,18 +208,7 @@ def effects_lanes(effects, body, structure, y, on_ground, speeds, dt, weight, ha
     y (17, N) the state, one row per component; on_ground (N,) bool; speeds (substeps, 3, 4, N): the
     steady-state speeds at each substep's start, middle and end; weight (N,) m·g."""
     for i in range(y.shape[1]):
-        e = effects[i]
-        b = body[i]
-        et = (
-            e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], e[8],
-            e[9], e[10], e[11], e[12], e[13], e[14], e[15], e[16],
-        )  # fmt: skip
-        bt = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13])
-        v = y[:, i]
-        yt = (
-            v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
-            v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16],
-        )  # fmt: skip
+        et, bt, yt = _tuple17(effects[i]), _tuple14(body[i]), _state_of(y, i)
         g = on_ground[i]
         for k in range(speeds.shape[0]):
             sp = speeds[k]
@@ -210,10 +216,7 @@ def effects_lanes(effects, body, structure, y, on_ground, speeds, dt, weight, ha
             sb = (sp[1, 0, i], sp[1, 1, i], sp[1, 2, i], sp[1, 3, i])
             sc = (sp[2, 0, i], sp[2, 1, i], sp[2, 2, i], sp[2, 3, i])
             yt, g = _effects_substep(et, bt, structure, yt, sa, sb, sc, dt, weight[i], g, has_ground)
-        for j in range(17):
-            y[j, i] = yt[j]
-        on_ground[i] = g
-        euler[0, i], euler[1, i], euler[2, i] = _quat_to_euler(yt[6], yt[7], yt[8], yt[9])
+        _store_lane(y, on_ground, euler, i, yt, g)
 
 
 @numba.njit(**_OPTIONS)
